@@ -1,0 +1,62 @@
+"""Orbits and finite-time Lyapunov exponents with the reference map."""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..geometry.table import Table
+from .billiard_map import billiard_map, tangent_matrix
+
+
+class Orbit(NamedTuple):
+    """n collisions of N orbits. k, p, idx, tau have shape (n + 1, N) / (n, N):
+    row 0 is the initial point; tau[i] is the flight from point i to i+1."""
+    k: np.ndarray
+    p: np.ndarray
+    idx: np.ndarray
+    tau: np.ndarray
+
+
+def random_phase_points(table: Table, n: int, rng=None):
+    """n points drawn from the invariant measure (k, p uniform). Returns (k, p)."""
+    rng = np.random.default_rng(rng)
+    return rng.uniform(0, table.perimeter, n), rng.uniform(-1, 1, n)
+
+
+def iterate(table: Table, k, p, n: int) -> Orbit:
+    """Iterate T n times from arrays (k, p); returns the whole Orbit."""
+    k = np.atleast_1d(np.asarray(k, float)).copy()
+    p = np.atleast_1d(np.asarray(p, float)).copy()
+    K = np.empty((n + 1,) + k.shape); P = np.empty_like(K)
+    I = np.empty((n + 1,) + k.shape, dtype=np.int64); TAU = np.empty((n,) + k.shape)
+    K[0], P[0] = k, p
+    I[0] = table.local(k)[0]
+    for i in range(n):
+        st = billiard_map(table, K[i], P[i])
+        K[i + 1], P[i + 1], I[i + 1], TAU[i] = st.k, st.p, st.idx, st.tau
+    return Orbit(K, P, I, TAU)
+
+
+def lyapunov(table: Table, k, p, n: int, v0=(1.0, 1.0)):
+    """Finite-time Lyapunov exponent by the renormalised tangent vector.
+
+    Returns (per_collision (N,), per_length (N,)): the log growth of the
+    orthogonal-section tangent vector (dr, dv), renormalised every step,
+    divided by n and by the total flight length.
+    """
+    k = np.atleast_1d(np.asarray(k, float)).copy()
+    p = np.atleast_1d(np.asarray(p, float)).copy()
+    v = np.tile(np.asarray(v0, float) / np.hypot(*v0), (k.size, 1))
+    logs = np.zeros(k.size)
+    length = np.zeros(k.size)
+    for _ in range(n):
+        st = billiard_map(table, k, p)
+        D = tangent_matrix(st.tau, table.kappa[st.idx], st.p)
+        v = np.einsum("nij,nj->ni", D, v)
+        nv = np.hypot(v[:, 0], v[:, 1])
+        logs += np.log(nv)
+        v /= nv[:, None]
+        length += st.tau
+        k, p = st.k, st.p
+    return logs / n, logs / length
