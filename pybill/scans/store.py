@@ -1,0 +1,223 @@
+"""The results store of a scan: one SQLite file, one row per finished table.
+
+Layout::
+
+    settings(key TEXT PRIMARY KEY, value TEXT)      -- JSON values
+    results(b REAL, c REAL, island INTEGER, period INTEGER, code TEXT,
+            trace REAL, evidence TEXT, seconds REAL, finished TEXT,
+            PRIMARY KEY (b, c))
+
+``settings`` holds every parameter that can change a table's verdict (the
+detection settings, the seed) and the pybill version, plus ``kind =
+"pybill-scan"``. Opening a store whose settings differ from the requested ones
+raises ValueError listing the differences: results of different scans are
+never mixed. Each table's row is written in its own transaction (``with
+conn:``, synchronous=FULL), so a process killed at any instant leaves either
+the whole row or nothing; the primary key makes duplicates impossible.
+
+``open_store(path, settings, mode)`` with mode
+
+* ``"new"``: the file must not hold results (an existing store with results
+  raises ValueError: use --resume or --overwrite);
+* ``"resume"``: reuse the file if its settings match (else create it);
+* ``"overwrite"``: delete the file first.
+
+A file that is not a pybill store (corrupt, truncated, another format)
+raises ValueError naming the path; it is never modified.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sqlite3
+import time
+
+from ..util.atomic import atomic_path
+
+__all__ = ["ResultStore", "open_store", "read_results", "KIND"]
+
+KIND = "pybill-scan"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS settings (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS results (
+    b REAL NOT NULL, c REAL NOT NULL,
+    island INTEGER NOT NULL, period INTEGER, code TEXT, trace REAL,
+    evidence TEXT NOT NULL, seconds REAL, finished TEXT,
+    PRIMARY KEY (b, c));
+"""
+
+
+def _canon(v):
+    """JSON-stable form of a settings value (floats keep repr precision)."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
+    if isinstance(v, (list, tuple)):
+        return [_canon(x) for x in v]
+    return v
+
+
+def _ckey(c):
+    """c as stored: SQLite REAL cannot hold inf portably, so inf -> 1e308."""
+    return 1e308 if math.isinf(c) else float(c)
+
+
+def _cval(x):
+    return math.inf if x >= 1e308 else float(x)
+
+
+class ResultStore:
+    """An open results store (use :func:`open_store`)."""
+
+    def __init__(self, path, conn):
+        self.path = os.fspath(path)
+        self.conn = conn
+
+    # ----------------------------------------------------------------- read
+    def settings(self) -> dict:
+        rows = self.conn.execute("SELECT key, value FROM settings").fetchall()
+        return {k: json.loads(v) for k, v in rows}
+
+    def done(self) -> set:
+        """Set of (b, c) already finished."""
+        return {(b, _cval(c)) for b, c in self.conn.execute("SELECT b, c FROM results")}
+
+    def rows(self) -> list:
+        """All results as dicts, sorted by (b, c); evidence decoded."""
+        cur = self.conn.execute(
+            "SELECT b, c, island, period, code, trace, evidence, seconds, finished FROM results ORDER BY b, c")
+        out = []
+        for b, c, isl, per, code, tr, ev, sec, fin in cur:
+            out.append(dict(b=b, c=_cval(c), island=bool(isl), period=per, code=code, trace=tr,
+                            evidence=json.loads(ev), seconds=sec, finished=fin))
+        return out
+
+    def __len__(self):
+        return self.conn.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+
+    # ---------------------------------------------------------------- write
+    def add(self, verdict: dict, seconds: float | None = None):
+        """Commit one finished table atomically. ``verdict`` has keys b, c,
+        island, period, code, trace, evidence (JSON-serialisable). A table
+        already present raises ValueError (never overwritten)."""
+        ev = json.dumps(verdict.get("evidence", {}), allow_nan=True, default=_json_default)
+        try:
+            with self.conn:
+                self.conn.execute(
+                    "INSERT INTO results VALUES (?,?,?,?,?,?,?,?,?)",
+                    (float(verdict["b"]), _ckey(verdict["c"]), int(bool(verdict["island"])),
+                     verdict.get("period"), verdict.get("code"), verdict.get("trace"), ev, seconds,
+                     time.strftime("%Y-%m-%dT%H:%M:%S")))
+        except sqlite3.IntegrityError:
+            raise ValueError(f"{self.path}: table (b={verdict['b']}, c={verdict['c']}) is already stored; "
+                             "results are never overwritten") from None
+
+    def close(self):
+        self.conn.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _connect(path):
+    conn = sqlite3.connect(path, timeout=30.0)
+    conn.execute("PRAGMA synchronous=FULL")
+    return conn
+
+
+def _check_readable(path):
+    """Open an existing file and verify it is a pybill store; ValueError if not."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read results store ({e})") from None
+    if head and head != b"SQLite format 3\x00":
+        raise ValueError(f"{path}: not a pybill results store (corrupt or not an SQLite file); "
+                         "refusing to touch it")
+    try:
+        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        ok = conn.execute("PRAGMA quick_check").fetchone()[0]
+        names = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        kind = None
+        if "settings" in names:
+            row = conn.execute("SELECT value FROM settings WHERE key='kind'").fetchone()
+            kind = json.loads(row[0]) if row else None
+        conn.close()
+    except sqlite3.DatabaseError as e:
+        raise ValueError(f"{path}: corrupt results store ({e}); refusing to touch it") from None
+    if ok != "ok":
+        raise ValueError(f"{path}: corrupt results store (integrity check: {ok})")
+    if names and (kind != KIND or not {"settings", "results"} <= names):
+        raise ValueError(f"{path}: SQLite file is not a pybill scan store (tables {sorted(names)})")
+    return bool(names)
+
+
+def open_store(path, settings: dict, mode: str = "new") -> ResultStore:
+    """Open or create the store at ``path`` for a scan with ``settings``
+    (a JSON-ready dict; ``kind`` and ``version`` are added). See module doc
+    for ``mode``. Raises ValueError on a corrupt file, a settings mismatch, or
+    existing results in mode "new"."""
+    from .. import __version__
+    if mode not in ("new", "resume", "overwrite"):
+        raise ValueError(f"store mode must be new, resume or overwrite, got {mode!r}")
+    path = os.fspath(path)
+    want = {k: _canon(v) for k, v in settings.items()}
+    want.update(kind=KIND, version=__version__)
+    if mode == "overwrite" and os.path.exists(path):
+        _check_readable(path)  # never delete a file that is not ours
+        for suffix in ("", "-journal", "-wal", "-shm"):
+            if os.path.exists(path + suffix):
+                os.unlink(path + suffix)
+    exists = os.path.exists(path) and os.path.getsize(path) > 0
+    initialised = _check_readable(path) if exists else False
+    if not initialised:  # create schema + settings in a temporary file, then rename: never half-made
+        with atomic_path(path) as tmp:
+            new = sqlite3.connect(tmp)
+            with new:
+                new.executescript(_SCHEMA)
+                new.executemany("INSERT OR REPLACE INTO settings VALUES (?, ?)",
+                                [(k, json.dumps(v)) for k, v in sorted(want.items())])
+            new.close()
+    conn = _connect(path)
+    store = ResultStore(path, conn)
+    if initialised:
+        have = store.settings()
+        diff = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
+        if diff:
+            conn.close()
+            lines = "; ".join(f"{k}: store has {have.get(k)!r}, this scan {want.get(k)!r}" for k in diff)
+            raise ValueError(f"{path}: results store was written by a scan with other settings ({lines}); "
+                             "use another --out, or --overwrite to discard it")
+        if mode == "new" and len(store):
+            conn.close()
+            raise ValueError(f"{path}: holds {len(store)} results already; use --resume to continue "
+                             "or --overwrite to discard them")
+    return store
+
+
+def read_results(path) -> list:
+    """Rows of an existing store (read-only), as :meth:`ResultStore.rows`."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise ValueError(f"{path}: no such results store")
+    if not _check_readable(path):
+        return []
+    conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        return ResultStore(path, conn).rows()
+    finally:
+        conn.close()
