@@ -28,8 +28,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="pybill", description=__doc__.split("\n")[0] if False else
-                 "Exact billiard dynamics, periodic orbits and Lyapunov-weighted dynamics on OpenCL.")
+    ap = _Parser(prog="pybill", description="Exact billiard dynamics, periodic orbits and Lyapunov-weighted dynamics on OpenCL.")
     ap.add_argument("--version", action="version", version=f"pybill {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in MODULES:

@@ -1,0 +1,52 @@
+"""Drawing a table in configuration space, optionally with an orbit."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics.billiard_map import phase_to_flow
+from ..geometry.table import Table
+from .portrait import _figure
+
+
+def draw_table(table: Table, ax=None, orbit_points=None, color="k", orbit_color="tab:red",
+               joints: bool = True, labels: bool = True, lw: float = 1.2, title=True, **orbit_kw):
+    """Draw the boundary of ``table``; returns the Figure.
+
+    orbit_points: optional (n, 2) array of Birkhoff points [k, p]; the chords
+    between consecutive points are drawn (close a periodic orbit by repeating
+    its first point). Joints are marked with dots, arcs labelled b r t l.
+    """
+    fig, ax = _figure(ax, figsize=(5, 5))
+    xy = table.boundary(4000)
+    ax.plot(xy[:, 0], xy[:, 1], color=color, lw=lw)
+    if joints:
+        jp = table.point(table.joints)
+        ax.plot(jp[:, 0], jp[:, 1], "o", color="0.45", ms=3)
+    if labels:
+        c = xy.mean(axis=0)
+        for i, lab in enumerate(table.labels):
+            pt = table.point(np.array([table.k_mid[i]]))[0]
+            d = pt - c
+            pos = pt + 0.08 * d / (np.hypot(*d) + 1e-300)
+            ax.text(pos[0], pos[1], lab, ha="center", va="center", fontsize=10)
+    if orbit_points is not None:
+        pts = np.asarray(orbit_points, float).reshape(-1, 2)
+        x, _ = phase_to_flow(table, pts[:, 0], pts[:, 1])
+        kw = dict(lw=0.9, marker="o", ms=3)
+        kw.update(orbit_kw)
+        ax.plot(x[:, 0], x[:, 1], color=orbit_color, **kw)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    if title:
+        ax.set_title(table.name, fontsize=10)
+    return fig
+
+
+def save(fig, path, dpi: int = 150):
+    """Save a Figure atomically (PNG/PDF/SVG chosen by the suffix)."""
+    import os
+
+    from ..util.atomic import atomic_path
+    ext = os.path.splitext(str(path))[1].lstrip(".") or "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=ext)
