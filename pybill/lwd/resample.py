@@ -1,0 +1,190 @@
+"""Population resampling for the cloning algorithm, for G groups at once.
+
+A population of N walkers is split into G contiguous groups (one per table
+in a batched run): group g owns walkers ``offsets[g]:offsets[g+1]``. Each
+walker carries a log-weight ``x_i = alpha * A_i`` (A_i its log-stretch over
+the cloning interval). ``resample`` draws, *within each group*, n_g new
+walkers with probabilities proportional to exp(x_i), and returns for every
+group the log of its mean weight and its effective sample size.
+
+Everything is vectorised over walkers and groups (no Python loop over
+either): per-group maxima and sums by ``np.maximum.reduceat`` /
+``np.add.reduceat`` and one global cumulative sum of the normalised weights.
+Systematic resampling then needs no search at all: with one uniform U_g per
+group, walker i of group g gets ceil(n_g C_i - U_g) - ceil(n_g C_{i-1} - U_g)
+copies (C its group's cumulative distribution), and the parent indices are
+one ``np.repeat`` -- O(N). Multinomial resampling uses one ``searchsorted``
+on the group-shifted CDF (group g's CDF runs from g to g+1).
+
+Weights are shifted by their group maximum before exponentiation
+(log-sum-exp), so |x| of any size never overflows.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+METHODS = ("systematic", "multinomial")
+
+
+class Groups:
+    """Contiguous groups of walkers. sizes: (G,) ints >= 1.
+
+    Attributes: offsets (G+1,), starts (G,), ends (G,), n (G,) float64,
+    gid (N,) group of each walker, G, N."""
+
+    def __init__(self, sizes):
+        sizes = np.asarray(sizes, dtype=np.int64).ravel()
+        if sizes.size == 0 or np.any(sizes < 1):
+            raise ValueError(f"group sizes must all be >= 1, got {sizes.tolist()[:10]}")
+        self.sizes = sizes
+        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.starts = self.offsets[:-1]
+        self.ends = self.offsets[1:]
+        self.n = sizes.astype(np.float64)
+        self.G = int(sizes.size)
+        self.N = int(self.offsets[-1])
+        self.gid = np.repeat(np.arange(self.G, dtype=np.int64), sizes)
+        self.uniform = bool(np.all(sizes == sizes[0]))  # (G, n) fast path
+
+    @classmethod
+    def from_offsets(cls, offsets):
+        off = np.asarray(offsets, dtype=np.int64)
+        if off.ndim != 1 or off.size < 2 or off[0] != 0:
+            raise ValueError(f"offsets must be 1-D, start at 0, got {off[:5]}")
+        return cls(np.diff(off))
+
+
+class Resampled(NamedTuple):
+    """Result of one resampling step (G groups, N walkers in all).
+
+    indices: (N,) int64, the parent of each new walker (global index; each
+        parent lies in the same group as the child).
+    log_mean_w: (G,) float64, log((1/n_g) sum_{i in g} exp(x_i)).
+    ess: (G,) float64, effective sample size (sum w)^2 / sum w^2, in [1, n_g].
+    identity: True when every group had equal weights and indices = arange(N)
+        (nothing to copy).
+    """
+    indices: np.ndarray
+    log_mean_w: np.ndarray
+    ess: np.ndarray
+    identity: bool
+
+
+def resample(logw, groups, rng, method: str = "systematic") -> Resampled:
+    """Resample each group of walkers proportionally to exp(logw).
+
+    logw: (N,) float64 log-weights (alpha * log-stretch); +-inf/nan rejected.
+    groups: a ``Groups`` (or a (G+1,) offsets array).
+    rng: a numpy Generator (uniforms for the draws).
+    method: "systematic" (one uniform per group, low variance; default) or
+        "multinomial" (n_g independent uniforms per group).
+
+    A group whose log-weights are all equal keeps its walkers unchanged (the
+    identity is then an exact resampling), so alpha = 0 is the plain noisy
+    dynamics and its Lambda is exactly 0.
+    """
+    if method not in METHODS:
+        raise ValueError(f"resampling method must be one of {METHODS}, got {method!r}")
+    g = groups if isinstance(groups, Groups) else Groups.from_offsets(groups)
+    x = np.asarray(logw, dtype=np.float64)
+    if x.shape != (g.N,):
+        raise ValueError(f"logw has shape {x.shape}, expected ({g.N},)")
+    if not np.all(np.isfinite(x)):
+        bad = int(np.flatnonzero(~np.isfinite(x))[0])
+        raise ValueError(f"log-weight of walker {bad} is {x[bad]} (not finite)")
+    if g.uniform:
+        return _resample_uniform(x, g, rng, method)
+    gid = g.gid
+    mx = np.maximum.reduceat(x, g.starts)
+    mn = np.minimum.reduceat(x, g.starts)
+    w = np.exp(x - mx[gid])  # in (0, 1], max exactly 1 in each group
+    s1 = np.add.reduceat(w, g.starts)
+    s2 = np.add.reduceat(w * w, g.starts)
+    # log mean = max + log(sum / n): exactly 0 when all x == 0 (sum == n exactly)
+    log_mean_w = mx + np.log(s1 / g.n)
+    flat = mx == mn
+    ess = np.where(flat, g.n, s1 * s1 / s2)
+    N = g.N
+    if np.all(flat):
+        return Resampled(np.arange(N, dtype=np.int64), log_mean_w, ess, True)
+    # cumulative weights inside each group, normalised to end exactly at 1
+    cs = np.cumsum(w)
+    last = g.ends - 1
+    base = np.empty(g.G)
+    base[0] = 0.0
+    base[1:] = cs[last[:-1]]
+    tot = cs[last] - base
+    c = (cs - base[gid]) / tot[gid]
+    c[last] = 1.0
+    if method == "systematic":
+        U = rng.random(g.G)
+        # E_i = number of children of walkers <= i (global), monotone, 0..N
+        E = np.ceil(g.n[gid] * c - U[gid]).astype(np.int64)
+        np.clip(E, 0, g.sizes[gid], out=E)
+        E += g.starts[gid]
+        np.maximum.accumulate(E, out=E)
+        counts = np.diff(E, prepend=0)
+        idx = np.repeat(np.arange(N, dtype=np.int64), counts)
+    else:
+        key = gid + c  # group g's CDF runs over (g, g+1]
+        u = gid + rng.random(N)
+        idx = np.searchsorted(key, u, side="right")
+        np.minimum(idx, g.ends[gid] - 1, out=idx)  # rounding at a group's top
+        np.maximum(idx, g.starts[gid], out=idx)
+        idx = idx.astype(np.int64)
+    if np.any(flat):  # flat groups keep their walkers (exact identity there)
+        fw = flat[gid]
+        idx[fw] = np.arange(N)[fw]
+    return Resampled(idx, log_mean_w, ess, False)
+
+
+def _resample_uniform(x, g, rng, method):
+    """Equal-sized groups: the same algorithm on a (G, n) array (broadcasts
+    instead of gathers; about 3x faster for the batched scans)."""
+    G, n = g.G, int(g.sizes[0])
+    x2 = x.reshape(G, n)
+    mx = x2.max(axis=1)
+    mn = x2.min(axis=1)
+    w = np.exp(x2 - mx[:, None])
+    s1 = w.sum(axis=1)
+    log_mean_w = mx + np.log(s1 / n)
+    flat = mx == mn
+    ess = np.where(flat, float(n), s1 * s1 / np.einsum("ij,ij->i", w, w))
+    N = g.N
+    if np.all(flat):
+        return Resampled(np.arange(N, dtype=np.int64), log_mean_w, ess, True)
+    c = np.cumsum(w, axis=1)
+    c /= c[:, -1:]
+    c[:, -1] = 1.0
+    if method == "systematic":
+        U = rng.random(G)
+        E = np.ceil(n * c - U[:, None]).astype(np.int64)
+        np.clip(E, 0, n, out=E)
+        np.maximum.accumulate(E, axis=1, out=E)
+        counts = np.diff(E, axis=1, prepend=0)
+        idx = np.repeat(np.arange(N, dtype=np.int64), counts.ravel())
+    else:
+        u = rng.random((G, n))
+        # searchsorted per row, vectorised: shift row g's CDF to (g, g+1]
+        key = (c + np.arange(G)[:, None]).ravel()
+        idx = np.searchsorted(key, (u + np.arange(G)[:, None]).ravel(), side="right")
+        row0 = np.repeat(np.arange(G, dtype=np.int64) * n, n)
+        idx = np.clip(idx, row0, row0 + n - 1).astype(np.int64)
+    if np.any(flat):
+        fw = np.repeat(flat, n)
+        idx[fw] = np.arange(N)[fw]
+    return Resampled(idx, log_mean_w, ess, False)
+
+
+def distinct_per_group(labels, groups) -> np.ndarray:
+    """(G,) number of distinct values of ``labels`` (N,) inside each group.
+
+    Used for ancestry: ``labels`` are the indices of the walkers' ancestors
+    at the start of the run (ancestors never cross groups)."""
+    g = groups if isinstance(groups, Groups) else Groups.from_offsets(groups)
+    labels = np.asarray(labels, dtype=np.int64)
+    span = int(labels.max(initial=0)) + 1
+    pairs = np.unique(g.gid * span + labels)
+    return np.bincount(pairs // span, minlength=g.G).astype(np.int64)
