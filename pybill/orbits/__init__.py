@@ -1,0 +1,13 @@
+"""Periodic orbits: find and refine (Newton with the exact Jacobian, symmetric
+line searches), classify (trace s, kind, code), continue in c or b with
+events, stability regions, sliding passages and chaotic components."""
+from .periodic import (PARABOLIC_TOL, PeriodicOrbit, classify, joint_distance, make_orbit,
+                       minimal_period, orbit_data, same_code)
+from .newton import NewtonResult, newton
+from .find import find_orbits, find_symmetric, near_returns, orbits_from_points, refine
+from .continuation import Branch, Event, continue_in_b, continue_in_c, continue_orbit
+
+__all__ = ["PARABOLIC_TOL", "PeriodicOrbit", "classify", "joint_distance", "make_orbit", "minimal_period",
+           "orbit_data", "same_code", "NewtonResult", "newton", "find_orbits", "find_symmetric",
+           "near_returns", "orbits_from_points", "refine", "Branch", "Event", "continue_in_b",
+           "continue_in_c", "continue_orbit"]

@@ -1,0 +1,84 @@
+"""Newton's method for T^n(x) = x in Birkhoff coordinates, batched.
+
+F(x) = (wrap(k_n - k_0), p_n - p_0) with wrap into [-P/2, P/2); its exact
+Jacobian is J - I, J = d(k_n, p_n)/d(k_0, p_0) the chained
+:func:`pybill.dynamics.birkhoff_jacobian` (no finite differences). Each step
+x <- x - (J - I)^-1 F(x) is damped only to keep |p| < 1 (a step that would
+leave the phase space is halved). Many starting points are refined at once.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..geometry.table import Table
+from .periodic import orbit_data, wrap
+
+
+class NewtonResult(NamedTuple):
+    """Result for N starting points. k, p, residual, converged: (N,);
+    history: (iters + 1, N) max-norm residual before each step."""
+    k: np.ndarray
+    p: np.ndarray
+    residual: np.ndarray
+    converged: np.ndarray
+    history: np.ndarray
+
+
+def residual(table: Table, k, p, n: int):
+    """(F (N, 2), J - I (N, 2, 2), data) at arrays (k, p) for period n."""
+    d = orbit_data(table, k, p, n)
+    F = np.stack([wrap(d["K"][-1] - d["K"][0], table.perimeter), d["P"][-1] - d["P"][0]], axis=1)
+    return F, d["J"] - np.eye(2), d
+
+
+def newton(table: Table, k, p, n: int, tol: float = 1e-13, max_iter: int = 30) -> NewtonResult:
+    """Refine arrays of guesses (k, p) (N,) to period-n points.
+
+    Stops a point once its max-norm residual is below ``tol`` (converged) or
+    after ``max_iter`` steps. p is kept in (-1, 1). Returns NewtonResult;
+    ``history`` lets callers check the quadratic convergence.
+    """
+    if int(n) < 1:
+        raise ValueError(f"period must be >= 1, got {n}")
+    k = np.mod(np.atleast_1d(np.asarray(k, float)).copy(), table.perimeter)
+    p = np.atleast_1d(np.asarray(p, float)).copy()
+    if np.any(np.abs(p) >= 1):
+        raise ValueError(f"p = cos(phi) must lie in (-1, 1), got {p[np.abs(p) >= 1][:3].tolist()}")
+    N = k.size
+    hist = np.full((max_iter + 1, N), np.nan)
+    active = np.ones(N, bool)
+    res = np.full(N, np.inf)
+    for it in range(max_iter + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        F, A, _ = residual(table, k[idx], p[idx], n)
+        r = np.max(np.abs(F), axis=1)
+        hist[it, idx] = r
+        res[idx] = r
+        done = ~np.isfinite(r) | (r < tol)
+        active[idx[done]] = False
+        if it == max_iter:
+            break
+        go = idx[~done]
+        if go.size == 0:
+            break
+        A, F = A[~done], F[~done]
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        ok = np.abs(det) > 1e-300
+        dx = np.zeros_like(F)
+        dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
+        active[go[~ok]] = False
+        lam = np.ones(go.size)
+        for _ in range(30):
+            pn = p[go] + lam * dx[:, 1]
+            bad = np.abs(pn) >= 1
+            if not np.any(bad):
+                break
+            lam[bad] *= 0.5
+        k[go] = np.mod(k[go] + lam * dx[:, 0], table.perimeter)
+        p[go] = p[go] + lam * dx[:, 1]
+    converged = res < max(tol, 1e-11)
+    return NewtonResult(k, p, res, converged, hist)

@@ -1,0 +1,199 @@
+"""The periodic-orbit record and the quantities computed along an orbit.
+
+A period-n orbit is stored by its n Birkhoff points (k, p), k in [0, P), p =
+cos(phi) of the outgoing velocity. Its stability is summarised by
+
+* ``trace`` s: the trace of the product D_n ... D_1 of the paper's tangent
+  matrices (eq. f:linstab, :func:`pybill.dynamics.tangent_matrix`) in the
+  outgoing orthogonal section. This is the paper's stability parameter.
+* ``birkhoff_trace``: the trace of the Jacobian of T^n in Birkhoff
+  coordinates, d(k_n, p_n)/d(k_0, p_0). Because the reflection reverses the
+  orientation of the (dr, dv) frame, each step is -D in a frame carried by the
+  velocity, so  birkhoff_trace = (-1)^n s.  For even n they agree. For odd n
+  they have opposite signs: the Birkhoff eigenvalue +1 (saddle-node, tangent
+  bifurcation) happens at s = -2, and the Birkhoff eigenvalue -1 (period
+  doubling) at s = +2. Events are always named in the Birkhoff sense.
+
+Kind (both traces have the same modulus, so the kind does not depend on the
+convention): ``elliptic`` if |s| < 2 - tol, ``hyperbolic`` if |s| > 2 + tol,
+``parabolic`` otherwise, with ``PARABOLIC_TOL`` = 1e-9 (a refined orbit has
+points good to ~1e-13, the trace of a low-period monodromy to ~1e-11; 1e-9
+keeps round-off from flipping the class of a truly parabolic orbit, such as
+the diameter of a circle, while any |s| - 2 larger than that is real).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dynamics.billiard_map import billiard_map, birkhoff_jacobian, tangent_matrix
+from ..geometry.table import Table
+
+PARABOLIC_TOL = 1e-9
+
+
+def classify(trace, tol: float = PARABOLIC_TOL):
+    """'elliptic' | 'parabolic' | 'hyperbolic' for a trace s (scalar or array)."""
+    a = np.abs(np.asarray(trace, float))
+    out = np.where(a < 2 - tol, "elliptic", np.where(a > 2 + tol, "hyperbolic", "parabolic"))
+    return str(out) if out.ndim == 0 else out
+
+
+def wrap(dk, perimeter):
+    """Signed arc-length difference wrapped into [-P/2, P/2)."""
+    return np.mod(np.asarray(dk, float) + 0.5 * perimeter, perimeter) - 0.5 * perimeter
+
+
+@dataclass
+class PeriodicOrbit:
+    """A periodic orbit of the billiard map of ``table``.
+
+    period      n (number of collisions per period)
+    points      (n, 2) Birkhoff points [k, p], k in [0, P) (length units), p = cos phi
+    code        str of n letters over the piece labels (b r t l), cyclically
+                normalised to its lexicographically smallest rotation (points
+                rotated with it)
+    trace       s = tr(D_n ... D_1), paper's convention (orthogonal section)
+    birkhoff_trace  (-1)^n s, the trace of d T^n / d(k, p)
+    kind        'elliptic' | 'parabolic' | 'hyperbolic' (see module doc)
+    joint_distance  min over the points of the arc-length distance to the
+                nearest arc joint (length units)
+    lyapunov    log of the spectral radius of the monodromy divided by n
+                (per collision; 0 for elliptic/parabolic)
+    residual    max |T^n(x) - x| over the points, (k wrapped, p), after refinement
+    tau         (n,) flight lengths, tau[i] from point i to point i+1
+    params      the table's params (b, c, ...) for reference
+    """
+
+    period: int
+    points: np.ndarray
+    code: str
+    trace: float
+    birkhoff_trace: float
+    kind: str
+    joint_distance: float
+    lyapunov: float
+    residual: float
+    tau: np.ndarray
+    monodromy: np.ndarray = field(repr=False, default=None)
+    params: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def period_length(self) -> float:
+        """Total flight length of one period (length units)."""
+        return float(np.sum(self.tau))
+
+    def to_json(self) -> dict:
+        """JSON-ready dict: period, code, trace, birkhoff_trace, kind, points, ..."""
+        return dict(
+            period=int(self.period), code=self.code, trace=float(self.trace),
+            birkhoff_trace=float(self.birkhoff_trace), kind=self.kind,
+            points=[[float(k), float(p)] for k, p in self.points],
+            joint_distance=float(self.joint_distance), lyapunov=float(self.lyapunov),
+            residual=float(self.residual),
+        )
+
+
+def canonical_rotation(code: str) -> int:
+    """Shift r such that code[r:] + code[:r] is the smallest rotation."""
+    n = len(code)
+    rots = [code[r:] + code[:r] for r in range(n)]
+    return min(range(n), key=lambda r: (rots[r], r))
+
+
+def same_code(a: str, b: str) -> bool:
+    """True when two codes agree up to a cyclic shift."""
+    return len(a) == len(b) and a in (b + b)
+
+
+def minimal_period(code: str) -> int:
+    """Smallest q dividing n with code periodic of period q."""
+    n = len(code)
+    for q in range(1, n + 1):
+        if n % q == 0 and code == code[:q] * (n // q):
+            return q
+    return n
+
+
+def orbit_data(table: Table, k, p, n: int):
+    """Iterate n steps from arrays (k, p) (N,) with the chained exact Jacobian.
+
+    Returns dict with K, Pp (n+1, N), idx (n+1, N), tau (n, N),
+    J (N, 2, 2) = d(k_n, p_n)/d(k_0, p_0), M (N, 2, 2) = D_n ... D_1.
+    """
+    k = np.atleast_1d(np.asarray(k, float)).copy()
+    p = np.atleast_1d(np.asarray(p, float)).copy()
+    N = k.size
+    K = np.empty((n + 1, N)); Pp = np.empty((n + 1, N))
+    I = np.empty((n + 1, N), dtype=np.int64); TAU = np.empty((n, N))
+    K[0], Pp[0] = np.mod(k, table.perimeter), p
+    I[0] = table.local(K[0])[0]
+    J = np.tile(np.eye(2), (N, 1, 1))
+    M = np.tile(np.eye(2), (N, 1, 1))
+    for i in range(n):
+        st = billiard_map(table, K[i], Pp[i])
+        J = birkhoff_jacobian(table, K[i], Pp[i], st) @ J
+        M = tangent_matrix(st.tau, table.kappa[st.idx], st.p) @ M
+        K[i + 1], Pp[i + 1], I[i + 1], TAU[i] = st.k, st.p, st.idx, st.tau
+    return dict(K=K, P=Pp, idx=I, tau=TAU, J=J, M=M)
+
+
+def joint_distance(table: Table, k) -> np.ndarray:
+    """Arc-length distance (same shape as k) from k to the nearest arc joint."""
+    k = np.asarray(k, float)
+    d = np.abs(wrap(k[..., None] - table.joints, table.perimeter))
+    return d.min(axis=-1)
+
+
+def make_orbit(table: Table, k0: float, p0: float, period: int, near=None) -> PeriodicOrbit:
+    """Build the PeriodicOrbit through the (already refined) point (k0, p0).
+
+    The points are rotated to the canonical rotation of the code; when several
+    rotations give the same code (e.g. 'brlrbrlr'), the one whose first point
+    is nearest to ``near`` = (k, p) is used (default: the smallest shift)."""
+    d = orbit_data(table, [k0], [p0], period)
+    K, Pp, I = d["K"][:, 0], d["P"][:, 0], d["idx"][:, 0]
+    res = max(abs(float(wrap(K[-1] - K[0], table.perimeter))), abs(float(Pp[-1] - Pp[0])))
+    lab = np.asarray(table.labels)
+    code = "".join(lab[I[:period]])
+    r = canonical_rotation(code)
+    pts = np.stack([K[:period], Pp[:period]], axis=1)
+    if near is not None:
+        ties = [q for q in range(period) if code[q:] + code[:q] == code[r:] + code[:r]]
+        r = min(ties, key=lambda q: np.hypot(wrap(pts[q, 0] - near[0], table.perimeter),
+                                             pts[q, 1] - near[1]))
+    tau = d["tau"][:, 0]
+    pts = np.roll(pts, -r, axis=0)
+    tau = np.roll(tau, -r)
+    code = code[r:] + code[:r]
+    M = d["M"][0]
+    if r:  # monodromy based at the new first point (same trace)
+        d2 = orbit_data(table, [pts[0, 0]], [pts[0, 1]], period)
+        M = d2["M"][0]
+    s = float(np.trace(M))
+    bt = (-1) ** period * s
+    ev = np.linalg.eigvals(M)
+    lyap = float(np.log(max(np.max(np.abs(ev)), 1.0)) / period)
+    return PeriodicOrbit(
+        period=int(period), points=pts, code=code, trace=s, birkhoff_trace=bt,
+        kind=classify(s), joint_distance=float(joint_distance(table, pts[:, 0]).min()),
+        lyapunov=lyap, residual=res, tau=tau, monodromy=M, params=dict(table.params),
+    )
+
+
+def monodromy_trace_birkhoff(table: Table, k0, p0, period: int):
+    """(s, birkhoff trace) at arrays of points, computed both ways (for checks)."""
+    d = orbit_data(table, k0, p0, period)
+    return np.trace(d["M"], axis1=1, axis2=2), np.trace(d["J"], axis1=1, axis2=2)
+
+
+def orbit_distance(table: Table, a: PeriodicOrbit, b: PeriodicOrbit) -> float:
+    """Distance between two orbits as point sets: max over a's points of the
+    distance to the nearest point of b (k wrapped; inf for different periods)."""
+    if a.period != b.period:
+        return math.inf
+    dk = wrap(a.points[:, None, 0] - b.points[None, :, 0], table.perimeter)
+    dp = a.points[:, None, 1] - b.points[None, :, 1]
+    return float(np.max(np.min(np.hypot(dk, dp), axis=1)))

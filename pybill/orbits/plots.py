@@ -1,0 +1,89 @@
+"""Figures of periodic orbits: the orbit in its table, and s(c) curves (f:stab).
+
+matplotlib is imported lazily; every function returns the Figure.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry.table import Table
+from .periodic import PeriodicOrbit
+
+
+def draw_orbit(table: Table, orbit: PeriodicOrbit, ax=None, **kw):
+    """The orbit's chords drawn in its table (closed polygon), via
+    pybill.plotting.table_plot.draw_table when available."""
+    pts = np.vstack([orbit.points, orbit.points[:1]])
+    try:
+        from ..plotting.table_plot import draw_table
+    except ImportError:  # fallback: draw locally
+        draw_table = None
+    if draw_table is not None:
+        fig = draw_table(table, ax=ax, orbit_points=pts, **kw)
+        fig.axes[0].set_title(f"{table.name}\nperiod {orbit.period} {orbit.code}, s = {orbit.trace:.6g} "
+                              f"({orbit.kind})", fontsize=9)
+        return fig
+    import matplotlib.pyplot as plt
+    from ..dynamics.billiard_map import phase_to_flow
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5, 5))
+    else:
+        fig = ax.figure
+    xy = table.boundary(4000)
+    ax.plot(xy[:, 0], xy[:, 1], "k", lw=1.2)
+    jp = table.point(table.joints)
+    ax.plot(jp[:, 0], jp[:, 1], "o", color="0.45", ms=3)
+    x, _ = phase_to_flow(table, pts[:, 0], pts[:, 1])
+    ax.plot(x[:, 0], x[:, 1], "-o", color="tab:red", lw=0.9, ms=3)
+    ax.set_aspect("equal"); ax.axis("off")
+    ax.set_title(f"period {orbit.period} {orbit.code}, s = {orbit.trace:.6g} ({orbit.kind})", fontsize=9)
+    return fig
+
+
+def plot_stability(branches, ax=None, param="c", labels=None):
+    """s(parameter) for one or more Branch objects (children included), with
+    the elliptic band |s| < 2 and the events marked (as figure f:stab)."""
+    import matplotlib.pyplot as plt
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 4))
+    else:
+        fig = ax.figure
+    todo = list(branches) if isinstance(branches, (list, tuple)) else [branches]
+    seen = []
+    while todo:
+        br = todo.pop(0)
+        if br is None or not br.orbits:
+            continue
+        seen.append(br)
+        for e in br.events:
+            if e.child is not None:
+                todo.append(e.child)
+    for i, br in enumerate(seen):
+        o = br.orbits[0]
+        lab = labels[i] if labels and i < len(labels) else f"period {o.period} {o.code}"
+        ax.plot(br.values, br.traces, lw=1.4, label=lab)
+        for e in br.events:
+            y = e.orbit.trace if e.orbit is not None else np.nan
+            ax.plot([e.value], [y], "k^" if e.type == "saddle-node" else
+                    ("ks" if e.type == "period-doubling" else "kx"), ms=5)
+    ax.axhspan(-2, 2, color="0.9", zorder=0)
+    ax.axhline(2, color="0.5", lw=0.7); ax.axhline(-2, color="0.5", lw=0.7)
+    ax.set_xlabel(param); ax.set_ylabel("s = trace of monodromy")
+    ax.set_ylim(-4, 4)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def save(fig, path, dpi: int = 150):
+    """Save atomically (format from the suffix); pybill.plotting's saver when present."""
+    try:
+        from ..plotting.table_plot import save as _save
+    except ImportError:
+        _save = None
+    if _save is not None:
+        return _save(fig, path, dpi=dpi)
+    import os
+    from ..util.atomic import atomic_path
+    ext = os.path.splitext(str(path))[1].lstrip(".") or "png"
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=ext)
