@@ -77,7 +77,10 @@ def lwd_numpy(table, n_walkers=1000, n_steps=2000, alpha=-1.0, eps=1e-3, seed=0,
     lam, ess_min = 0.0, float(n_walkers)
     H = max(0, min(history_last, n_steps))
     hk = np.empty((H, n_walkers)); hp = np.empty((H, n_walkers))
+    import time
+    t_adv = t_res = 0.0
     for step in range(n_steps):
+        t0 = time.perf_counter()
         st = billiard_map(table, k, p)
         D = tangent_matrix(st.tau, table.kappa[st.idx], st.p)
         v = np.einsum("nij,nj->ni", D, v)
@@ -90,6 +93,8 @@ def lwd_numpy(table, n_walkers=1000, n_steps=2000, alpha=-1.0, eps=1e-3, seed=0,
             p = p + eps * rng.standard_normal(n_walkers)
             p = np.where(p > 1, 2 - p, np.where(p < -1, -2 - p, p))
             p = np.clip(p, -1 + 1e-15, 1 - 1e-15)
+        t1 = time.perf_counter()
+        t_adv += t1 - t0
         if (step + 1) % clone_every == 0 or step == n_steps - 1:
             logw = alpha * acc
             if np.all(np.isfinite(logw)) and np.ptp(logw) > 0:
@@ -98,8 +103,9 @@ def lwd_numpy(table, n_walkers=1000, n_steps=2000, alpha=-1.0, eps=1e-3, seed=0,
                 lam += lmw
                 ess_min = min(ess_min, ess)
             acc[:] = 0.0
+        t_res += time.perf_counter() - t1
         j = step - (n_steps - H)
         if j >= 0:
             hk[j], hp[j] = k, p
     return dict(k=k, p=p, hist_k=hk, hist_p=hp, Lambda=lam / n_steps, ess_min=ess_min,
-                ancestors=int(np.unique(anc).size))
+                ancestors=int(np.unique(anc).size), timing=dict(advance=t_adv, cloning=t_res))

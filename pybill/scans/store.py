@@ -113,6 +113,18 @@ class ResultStore:
             raise ValueError(f"{self.path}: table (b={verdict['b']}, c={verdict['c']}) is already stored; "
                              "results are never overwritten") from None
 
+    def add_many(self, verdicts, seconds: float | None = None):
+        """Commit several finished tables in one transaction (all or none)."""
+        rows = [(float(v["b"]), _ckey(v["c"]), int(bool(v["island"])), v.get("period"), v.get("code"),
+                 v.get("trace"), json.dumps(v.get("evidence", {}), allow_nan=True, default=_json_default),
+                 seconds, time.strftime("%Y-%m-%dT%H:%M:%S")) for v in verdicts]
+        try:
+            with self.conn:
+                self.conn.executemany("INSERT INTO results VALUES (?,?,?,?,?,?,?,?,?)", rows)
+        except sqlite3.IntegrityError:
+            raise ValueError(f"{self.path}: one of the tables {[(v['b'], v['c']) for v in verdicts]} is "
+                             "already stored; results are never overwritten") from None
+
     def close(self):
         self.conn.close()
 

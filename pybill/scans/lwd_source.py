@@ -1,0 +1,100 @@
+"""Where the scans get their LWD walkers from: the OpenCL batched LWD of
+:mod:`pybill.lwd` (one population per batch of tables, resampled within each
+table's group) when the engine is available, else the numpy bridge
+(:mod:`pybill.scans.lwd_bridge`, one table at a time).
+
+``run_lwd(tables, detect, seed, backend, device)`` returns, per table, a dict
+with the final walkers ``k``, ``p`` (n_walkers,) and ``info`` (Lambda,
+ess_min, ancestors), plus the batch's timing dict (seconds: advance =
+kernels, cloning = resampling + copies).
+
+Reproducibility: in the OpenCL path the noise of a walker is keyed by its
+id (its position in the batch) and the batch seed, so a table's walkers
+depend on the batch it belongs to; the scan therefore fixes the batches from
+the grid alone (:func:`pybill.scans.runner.make_batches`) and derives the
+batch seed from the scan seed and the batch's first table. In the numpy path
+each table is keyed by (seed, table) alone.
+"""
+from __future__ import annotations
+
+import hashlib
+import time
+
+import numpy as np
+
+__all__ = ["resolve_backend", "run_lwd", "batch_seed", "local_devices"]
+
+BACKENDS = ("auto", "numpy", "opencl")
+
+
+def _engine_available() -> bool:
+    try:
+        from ..engine import Engine, Population  # noqa: F401
+        from ..lwd.driver import LWD  # noqa: F401
+    except Exception:
+        return False
+    return True
+
+
+def resolve_backend(backend: str = "auto") -> str:
+    """'numpy' or 'opencl' ('auto': opencl when pybill.engine is importable)."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "auto":
+        return "opencl" if _engine_available() else "numpy"
+    if backend == "opencl" and not _engine_available():
+        raise ValueError("backend 'opencl' requested but pybill.engine (Engine, Population) is not available")
+    return backend
+
+
+def local_devices(backend: str):
+    """Device handles for the local run: all OpenCL devices (engine's
+    list_devices) for 'opencl', [None] for 'numpy'."""
+    if backend != "opencl":
+        return [None]
+    try:
+        from ..engine import list_devices
+        devs = list(list_devices())
+    except Exception:
+        devs = []
+    return devs or [None]
+
+
+def batch_seed(seed: int, tables) -> int:
+    """Seed of a batch: a stable 62-bit hash of the scan seed and the batch's tables."""
+    h = hashlib.sha256(repr((int(seed), [t.name for t in tables])).encode()).digest()
+    return int.from_bytes(h[:8], "little") >> 2
+
+
+def run_lwd(tables, detect, seed: int, backend: str = "numpy", device=None):
+    """LWD for a batch of tables (see module doc). Returns (list of dict, timing)."""
+    if backend == "numpy":
+        from .lwd_bridge import lwd_numpy
+        out, timing = [], dict(advance=0.0, cloning=0.0)
+        for t in tables:
+            r = lwd_numpy(t, detect.walkers, detect.collisions, detect.alpha, detect.eps, seed,
+                          detect.clone_every, history_last=0)
+            timing["advance"] += r["timing"]["advance"]
+            timing["cloning"] += r["timing"]["cloning"]
+            out.append(dict(k=r["k"], p=r["p"], info=dict(Lambda=r["Lambda"], ess_min=r["ess_min"],
+                                                          ancestors=r["ancestors"], source="numpy-bridge")))
+        return out, timing
+    from ..engine import Engine
+    from ..lwd.driver import LWD
+    eng = Engine(device=device, precision="double")
+    if detect.collisions % detect.clone_every:
+        raise ValueError(f"collisions ({detect.collisions}) must be a multiple of clone_every ({detect.clone_every})")
+    lwd = LWD(list(tables), detect.alpha, n_walkers=detect.walkers, tau=detect.clone_every, eps=detect.eps,
+              seed=batch_seed(seed, tables), history_len=0, engine=eng, progress_desc="LWD")
+    t0 = time.perf_counter()
+    res = lwd.run(detect.collisions // detect.clone_every, progress_bar=False)
+    T = lwd.timing
+    timing = dict(advance=T.get("advance", 0.0), cloning=T.get("resample", 0.0) + T.get("gather", 0.0),
+                  lwd_total=time.perf_counter() - t0)
+    out = []
+    for g in range(len(tables)):
+        d = res.group(g)
+        ess = np.asarray(d["ess"])
+        out.append(dict(k=d["k"], p=d["p"], info=dict(Lambda=d["Lambda"], ess_min=float(ess.min()) if ess.size else None,
+                                                      ancestors=d["ancestors"], source="opencl")))
+    return out, timing

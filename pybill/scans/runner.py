@@ -1,0 +1,193 @@
+"""Running a scan over (b, c) tables: batches, devices, Dask, the store.
+
+``scan(pairs, out, ...)`` runs island detection
+(:func:`pybill.scans.islands.analyse_walkers` on the walkers of
+:func:`pybill.scans.lwd_source.run_lwd`) for every (b, c) of ``pairs`` not
+yet in the store ``out`` and commits each batch's verdicts in one SQLite
+transaction (every row atomic; a killed scan loses at most the batches in
+flight).
+
+Batches. The sorted grid is cut into consecutive batches of ``batch``
+tables (one device launch each). The partition depends on the grid and
+``batch`` only -- never on what is already done or on the executor -- so a
+resumed scan, a local scan and a Dask scan run exactly the same batches with
+the same seeds and get the same verdicts. A batch is skipped when all its
+tables are stored; a partially stored batch (possible only when the grid
+changed) is rerun whole and only its missing rows are inserted.
+
+Executors.
+
+* local (default): one thread per local OpenCL device (all of them), each
+  with its own Engine; with the numpy backend, ``workers`` processes
+  (default 1) run batches in parallel.
+* Dask (``scheduler="tcp://host:8786"``): one task per batch on the
+  cluster; each worker uses its own OpenCL device, chosen by the worker's
+  name (``dask worker --name 0``, ``1``, ...; LocalCluster names them so) modulo
+  the number of devices on its machine, or by the environment variable
+  PYBILL_DEVICE. The client alone writes the store.
+"""
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
+from dataclasses import asdict
+
+from ..geometry.squash import squash
+from ..util.progress import progress
+from .islands import DetectSettings, analyse_walkers
+from .lwd_source import local_devices, resolve_backend, run_lwd
+from .store import open_store
+
+__all__ = ["make_batches", "run_batch", "scan", "scan_settings"]
+
+
+def make_batches(pairs, batch: int):
+    """Sorted, de-duplicated (b, c) pairs cut into consecutive lists of <= batch."""
+    if int(batch) < 1:
+        raise ValueError(f"batch must be >= 1 tables, got {batch}")
+    srt = sorted(set((float(b), float(c)) for b, c in pairs))
+    return [srt[i:i + batch] for i in range(0, len(srt), batch)]
+
+
+def scan_settings(detect: DetectSettings, seed: int, batch: int, backend: str) -> dict:
+    """The settings dict stored in (and checked against) the results store."""
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    d = {f"detect.{k}": v for k, v in asdict(detect).items()}
+    d.update(seed=int(seed), batch=int(batch), backend=backend)
+    return d
+
+
+def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=None):
+    """Detect islands on the tables of one batch. Returns (verdicts, timing)."""
+    t0 = time.perf_counter()
+    tables = [squash(b, c) for b, c in pairs]
+    walkers, timing = run_lwd(tables, detect, seed, backend, device)
+    t1 = time.perf_counter()
+    out = []
+    for t, w in zip(tables, walkers):
+        out.append(analyse_walkers(t, w["k"], w["p"], detect, lwd_info=w["info"]))
+    t2 = time.perf_counter()
+    timing = dict(timing, lwd=t1 - t0, refine=t2 - t1, tables=len(tables))
+    for v in out:
+        v["evidence"]["batch"] = dict(first=list(pairs[0]), size=len(pairs), lwd_seconds=t1 - t0)
+    return out, timing
+
+
+def _device_for_worker():
+    """This Dask worker's OpenCL device (see module doc)."""
+    backend = "opencl"
+    devs = local_devices(backend)
+    env = os.environ.get("PYBILL_DEVICE")
+    if env is not None:
+        return devs[int(env) % len(devs)]
+    try:
+        from distributed import get_worker
+        name = get_worker().name
+        i = int(str(name).rsplit("-", 1)[-1])
+    except Exception:
+        i = 0
+    return devs[i % len(devs)]
+
+
+def _dask_task(pairs, detect_dict, seed, backend):
+    detect = DetectSettings(**detect_dict)
+    device = _device_for_worker() if backend == "opencl" else None
+    return run_batch(pairs, detect, seed, backend, device)
+
+
+def _local_task(pairs, detect_dict, seed, backend, device=None):
+    return run_batch(pairs, DetectSettings(**detect_dict), seed, backend, device)
+
+
+def scan(pairs, out, *, seed: int = 1, detect: DetectSettings = DetectSettings(), batch: int = 16,
+         backend: str = "auto", mode: str = "new", scheduler=None, workers: int = 1,
+         progress_bar=None, max_batches=None):
+    """Run the scan (module doc) and return (rows of the whole store, timing).
+
+    pairs: iterable of (b, c); out: path of the SQLite store; mode: "new",
+    "resume" or "overwrite" (:func:`pybill.scans.store.open_store`);
+    scheduler: a Dask scheduler address (str) or a distributed.Client;
+    workers: local processes for the numpy backend; max_batches: stop after
+    this many batches (for tests and benchmarks). timing: seconds spent in
+    LWD kernels (advance), cloning, refinement, store I/O, and wall.
+    """
+    backend = resolve_backend(backend)
+    batches = make_batches(pairs, batch)
+    settings = scan_settings(detect, seed, batch, backend)
+    T = dict(advance=0.0, cloning=0.0, lwd=0.0, refine=0.0, io=0.0, tables=0, wall=0.0)
+    tw = time.perf_counter()
+    t_io = time.perf_counter()
+    store = open_store(out, settings, mode)
+    try:
+        done = store.done()
+        todo = [bt for bt in batches if not all(pc in done for pc in bt)]
+        if max_batches is not None:
+            todo = todo[: int(max_batches)]
+        T["io"] += time.perf_counter() - t_io
+        n_tab = sum(len(bt) for bt in todo)
+        bar = progress(total=n_tab, desc="scan", enabled=progress_bar)
+        dd = asdict(detect)
+
+        def commit(res):
+            verdicts, timing = res
+            t = time.perf_counter()
+            new = [v for v in verdicts if (v["b"], v["c"]) not in done]
+            store.add_many(new, seconds=timing["lwd"] / max(1, len(verdicts)) +
+                           timing["refine"] / max(1, len(verdicts)))
+            done.update((v["b"], v["c"]) for v in new)
+            T["io"] += time.perf_counter() - t
+            for key in ("advance", "cloning", "lwd", "refine", "tables"):
+                T[key] += timing.get(key, 0.0)
+            bar.update(len(verdicts))
+
+        if scheduler is not None:
+            _run_dask(scheduler, todo, dd, seed, backend, commit)
+        else:
+            devices = local_devices(backend)
+            if backend == "opencl" and len(devices) > 1:
+                pool, nslots = ThreadPoolExecutor(len(devices)), len(devices)
+                subs = [(bt, devices[i % len(devices)]) for i, bt in enumerate(todo)]
+            elif workers > 1:
+                pool, nslots = ProcessPoolExecutor(int(workers)), int(workers)
+                subs = [(bt, devices[0]) for bt in todo]
+            else:
+                pool, nslots, subs = None, 1, [(bt, devices[0]) for bt in todo]
+            if pool is None:
+                for bt, dev in subs:
+                    commit(_local_task(bt, dd, seed, backend, dev))
+            else:
+                with pool:
+                    it = iter(subs)
+                    pending = set()
+                    for _ in range(2 * nslots):
+                        nxt = next(it, None)
+                        if nxt is not None:
+                            pending.add(pool.submit(_local_task, nxt[0], dd, seed, backend, nxt[1]))
+                    while pending:
+                        fin, pending = wait(pending, return_when=FIRST_COMPLETED)
+                        for f in fin:
+                            commit(f.result())
+                            nxt = next(it, None)
+                            if nxt is not None:
+                                pending.add(pool.submit(_local_task, nxt[0], dd, seed, backend, nxt[1]))
+        bar.close()
+        rows = store.rows()
+    finally:
+        store.close()
+    T["wall"] = time.perf_counter() - tw
+    return rows, T
+
+
+def _run_dask(scheduler, todo, dd, seed, backend, commit):
+    from distributed import Client, as_completed
+    own = not hasattr(scheduler, "submit")
+    client = Client(scheduler) if own else scheduler
+    try:
+        futs = [client.submit(_dask_task, bt, dd, seed, backend, pure=False) for bt in todo]
+        for f in as_completed(futs):
+            commit(f.result())
+    finally:
+        if own:
+            client.close()
