@@ -1,0 +1,166 @@
+"""Periodic orbits: closed forms, paper values, Newton, continuation events."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pybill.cli.main import main
+from pybill.dynamics import billiard_map
+from pybill.geometry import c0, squash
+from pybill.orbits import (classify, continue_in_c, find_symmetric, make_orbit, newton, orbit_data,
+                           orbits_from_points, refine, same_code)
+
+
+def rl_trace_closed_form(c):
+    """b = 1: s = (2 - 2 w/R_inf)^2 - 2 with w = 1 + sqrt(1+c^2) - c, R_inf = sqrt(1+c^2)/2."""
+    S = math.hypot(1.0, c)
+    q = 2.0 * (1.0 + S - c) / S
+    return (2.0 - 2.0 * q) ** 2 - 2.0
+
+
+def rl_orbit(b, c):
+    orbs = [o for o in find_symmetric(squash(b, c), 2, n_scan=300) if o.code == "lr"]
+    assert len(orbs) == 1
+    return orbs[0]
+
+
+@pytest.mark.parametrize("c", [1.05, 1.5, 3.0, 5.0, 20.0, 1e3, 1e6])
+def test_b1_period2_trace_closed_form_and_elliptic(c):
+    o = rl_orbit(1.0, c)
+    t = squash(1.0, c)
+    assert o.trace == pytest.approx(rl_trace_closed_form(c), abs=1e-9)
+    # midpoints of the side arcs, perpendicular bounces
+    ks = sorted(o.points[:, 0])
+    assert ks == pytest.approx(sorted(t.k_mid[[1, 3]]), abs=1e-10)
+    assert np.abs(o.points[:, 1]).max() < 1e-12
+    assert o.kind == "elliptic"
+
+
+def test_b1_period2_touches_minus_two_at_isolated_c():
+    # s = -2 exactly where w = R_inf: 3c^2 - 8c + 3 = 0, c* = (4 + sqrt 7)/3
+    cs = (4 + math.sqrt(7)) / 3
+    assert rl_trace_closed_form(cs) == pytest.approx(-2.0, abs=1e-14)
+    o = rl_orbit(1.0, cs)
+    assert o.trace == pytest.approx(-2.0, abs=1e-10)
+    assert o.kind == "parabolic"  # the classifier's tolerance band |s| - 2 <= 1e-9
+    for c in (cs - 1e-3, cs + 1e-3):
+        assert rl_orbit(1.0, c).kind == "elliptic"
+    # the circle limit: diameter, s = +2
+    assert classify(rl_trace_closed_form(1.0)) == "parabolic"
+
+
+@pytest.mark.parametrize("b", [0.2, 0.5, 0.8])
+def test_period2_rl_geometric_destruction_at_c0(b):
+    o = rl_orbit(b, 1.5)
+    br = continue_in_c(o, b, 1.5, c0(b) + 0.5, max_step=0.25)
+    ev = [e for e in br.events if e.type == "geometric-destruction"]
+    assert len(ev) == 1 and ev[0].value == pytest.approx(c0(b), abs=1e-6)
+    assert br.values[-1] < c0(b) and all(x.kind == "elliptic" for x in br.orbits)
+    # beyond c0 no r l orbit at all
+    assert not [x for x in find_symmetric(squash(b, c0(b) + 0.05), 2, n_scan=300) if x.code == "lr"]
+
+
+@pytest.fixture(scope="module")
+def p4():
+    t = squash(0.4, 8.59)
+    orbs = [o for o in find_symmetric(t, 4, n_scan=800) if same_code(o.code, "brlr")]
+    assert len(orbs) == 1
+    return orbs[0]
+
+
+def test_period4_found_and_coded(p4):
+    assert p4.code == "brlr" and same_code(p4.code, "rbrl")
+    assert p4.kind == "elliptic" and -2 < p4.trace < -1.9
+    # perpendicular bounces on the bottom and the left arc (figure f:orbits(a))
+    t = squash(0.4, 8.59)
+    perp = [t.label_of(np.array([k]))[0] for k, p in p4.points if abs(p) < 1e-12]
+    assert sorted(perp) == ["b", "l"]
+
+
+def test_period4_window_and_period_doubling(p4):
+    down = continue_in_c(p4, 0.4, 8.59, 6.0)
+    up = continue_in_c(p4, 0.4, 8.59, 8.7)
+    sn = [e for e in down.events if e.type == "saddle-node"]
+    pd = [e for e in up.events if e.type == "period-doubling"]
+    assert len(sn) == 1 and len(pd) == 1
+    assert round(sn[0].value, 3) == 6.728  # s -> +2 (fold) at the lower end
+    assert round(pd[0].value, 3) == 8.601  # s = -2 at the upper end
+    s = np.concatenate([down.traces, up.traces])
+    assert s.max() == pytest.approx(2, abs=2e-3) and s.min() < -2
+    # the elliptic period-8 orbit just after the doubling
+    child = pd[0].child
+    assert child is not None and child.orbits[0].code == "brlrbrlr"
+    near = [o for v, o in zip(child.values, child.orbits) if 8.602 <= v <= 8.65]
+    assert near and all(o.kind == "elliptic" for o in near)
+    assert all(o.kind == "hyperbolic" for v, o in zip(up.values, up.orbits) if v > 8.602)
+
+
+def test_newton_quadratic_and_return(p4):
+    t = squash(0.4, 8.59)
+    k0, pp0 = p4.points[1]
+    r = newton(t, [k0 + 2e-3], [pp0 - 1e-3], 4, tol=1e-15, max_iter=12)
+    h = r.history[:, 0]
+    h = h[np.isfinite(h)]
+    # e_{i+1} <= C e_i^2 in the asymptotic regime
+    pairs = [(a, b) for a, b in zip(h[:-1], h[1:]) if 1e-12 < b and a < 1e-2]
+    assert len(pairs) >= 2
+    for a, b in pairs:
+        assert math.log(b) / math.log(a) > 1.7, (a, b)
+    assert r.residual[0] < 1e-13
+    o = make_orbit(t, r.k[0], r.p[0], 4)
+    # the refined orbit returns to itself
+    k, p = o.points[0]
+    for _ in range(4):
+        st = billiard_map(t, k, p)
+        k, p = st.k[0], st.p[0]
+    assert abs((k - o.points[0, 0] + 1) % t.perimeter - 1) < 1e-11 and abs(p - o.points[0, 1]) < 1e-11
+
+
+def test_trace_relation_odd_and_even_periods():
+    t = squash(0.4, 3.0)
+    for n in (3, 4, 5):
+        orbs = find_symmetric(t, n, n_scan=600)
+        assert orbs
+        for o in orbs[:4]:
+            d = orbit_data(t, [o.points[0, 0]], [o.points[0, 1]], n)
+            bt = np.trace(d["J"][0])
+            assert bt == pytest.approx((-1) ** n * o.trace, rel=1e-7, abs=1e-7)
+            assert o.birkhoff_trace == pytest.approx(bt, rel=1e-7, abs=1e-7)
+            if o.kind == "hyperbolic":
+                assert o.lyapunov == pytest.approx(math.acosh(abs(o.trace) / 2) / n, rel=1e-9)
+
+
+def test_mirror_symmetry_and_points_to_orbits(p4):
+    t = squash(0.4, 8.59)
+    # R(k, p) = (-k, -p) maps the orbit b r l r onto b l r l with the same trace
+    kk, pp = np.mod(-p4.points[:, 0], t.perimeter), -p4.points[:, 1]
+    m = make_orbit(t, kk[0], pp[0], 4)
+    assert m.code == "blrl" and m.residual < 1e-11
+    assert m.trace == pytest.approx(p4.trace, abs=1e-10)
+    # walkers scattered around both orbits -> exactly these two distinct orbits
+    rng = np.random.default_rng(1)
+    ks = np.concatenate([p4.points[:, 0], kk]) + 1e-3 * rng.standard_normal(8)
+    ps = np.concatenate([p4.points[:, 1], pp]) + 1e-3 * rng.standard_normal(8)
+    found = orbits_from_points(t, ks, ps, [4])
+    assert sorted(o.code for o in found) == ["blrl", "brlr"]
+    # refine takes k modulo the perimeter
+    o = refine(t, p4.points[0, 0] + 3 * t.perimeter, p4.points[0, 1], 4)
+    assert o.code == "brlr" and abs(o.trace - p4.trace) < 1e-10
+
+
+def test_cli_find_and_continue_json(capsys):
+    assert main(["orbits", "find", "0.4", "8.59", "--period", "4", "--near", "3.985", "0", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["period"] == 4 and d["code"] == "brlr" and d["kind"] == "elliptic"
+    assert len(d["points"]) == 4 and d["trace"] == pytest.approx(-1.98841, abs=1e-5)
+    assert main(["orbits", "continue", "0.4", "8.59", "--period", "4", "--near", "3.985", "0",
+                 "--c-to", "8.62", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {"c", "trace", "kind", "points"} <= set(d["branch"][0])
+    pd = [e for e in d["events"] if e["type"] == "period-doubling"]
+    assert len(pd) == 1 and round(pd[0]["c"], 3) == 8.601
+    assert main(["orbits", "find", "0.4", "8.59", "--period", "0"]) == 2
+    assert main(["orbits", "find", "0.4", "0.5", "--period", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "c=0.5" in err or "0.5" in err
