@@ -214,9 +214,10 @@ def open_store(path, settings: dict, mode: str = "new") -> ResultStore:
             lines = "; ".join(f"{k}: store has {have.get(k)!r}, this scan {want.get(k)!r}" for k in diff)
             raise ValueError(f"{path}: results store was written by a scan with other settings ({lines}); "
                              "use another --out, or --overwrite to discard it")
-        if mode == "new" and len(store):
+        n_done = len(store)
+        if mode == "new" and n_done:
             conn.close()
-            raise ValueError(f"{path}: holds {len(store)} results already; use --resume to continue "
+            raise ValueError(f"{path}: holds {n_done} results already; use --resume to continue "
                              "or --overwrite to discard them")
     return store
 
