@@ -159,3 +159,13 @@ def test_standin_noise_is_counter_based():
     assert np.array_equal(a[0], b[0]) and not np.any(a[0] == c[0])
     g = np.concatenate(normals(1, np.arange(20000), 2))
     assert abs(g.mean()) < 0.03 and abs(g.std() - 1) < 0.03
+
+
+def population_kit():
+    """(engine, Population class, TestMap class, is_real): the real engine
+    once ``pybill.engine`` provides it, else this stand-in."""
+    try:
+        from pybill.engine import Engine as E, Population as P, TestMap as TM
+    except ImportError:
+        return Engine(), Population, TestMap, False
+    return E(device=None, precision="double"), P, TM, True

@@ -1,0 +1,99 @@
+"""Resampling of walker groups: exact copy counts, no crossing of groups,
+log-sum-exp safety, the equal-size fast path against the general path."""
+import numpy as np
+import pytest
+
+from pybill.lwd.resample import Groups, distinct_per_group, resample
+
+
+def _weights(x, g):
+    w = np.exp(x - np.repeat(np.maximum.reduceat(x, g.starts), g.sizes))
+    return w / np.repeat(np.add.reduceat(w, g.starts), g.sizes)
+
+
+def test_systematic_copy_counts_are_floor_or_ceil():
+    rng = np.random.default_rng(0)
+    g = Groups([7, 50, 1, 13])
+    for trial in range(50):
+        x = rng.normal(scale=2.0, size=g.N)
+        r = resample(x, g, rng)
+        counts = np.bincount(r.indices, minlength=g.N)
+        expect = _weights(x, g) * np.repeat(g.n, g.sizes)
+        assert np.all(counts >= np.floor(expect) - 1e-9) and np.all(counts <= np.ceil(expect) + 1e-9)
+        # every child stays in its parent's group, and each group keeps its size
+        assert np.array_equal(g.gid[r.indices], g.gid)
+        assert np.all(np.diff(r.indices) >= 0)
+
+
+def test_systematic_and_multinomial_are_unbiased():
+    rng = np.random.default_rng(1)
+    g = Groups([5, 8])
+    x = np.array([0.0, 1.0, 2.0, -1.0, 0.5, 3.0, 3.0, -2.0, 0.0, 1.0, 1.0, 0.1, -0.3])
+    W = _weights(x, g) * np.repeat(g.n, g.sizes)
+    for method in ("systematic", "multinomial"):
+        tot = np.zeros(g.N)
+        n = 20000
+        for _ in range(n):
+            tot += np.bincount(resample(x, g, rng, method).indices, minlength=g.N)
+        # multinomial count variance <= n_g W (1 - W/n_g) per draw
+        se = np.sqrt(W * (1 - W / np.repeat(g.n, g.sizes)) / n)
+        assert np.all(np.abs(tot / n - W) < 5 * se + 1e-12), method
+
+
+def test_log_mean_weight_and_ess_match_direct_formulas():
+    rng = np.random.default_rng(2)
+    g = Groups([4, 9, 30])
+    x = rng.normal(size=g.N)
+    r = resample(x, g, rng)
+    for j in range(g.G):
+        w = np.exp(x[g.starts[j]:g.ends[j]])
+        assert r.log_mean_w[j] == pytest.approx(np.log(w.mean()), rel=1e-13, abs=1e-15)
+        assert r.ess[j] == pytest.approx(w.sum() ** 2 / (w * w).sum(), rel=1e-12)
+
+
+def test_huge_log_weights_do_not_overflow():
+    g = Groups([3, 3])
+    x = np.array([1e5, 1e5 - 1.0, -3e5, -7e4, -7e4, -7e4])
+    r = resample(x, g, np.random.default_rng(0))
+    assert r.log_mean_w[0] == pytest.approx(1e5 + np.log((1 + np.exp(-1.0)) / 3), rel=0, abs=1e-9)
+    assert r.log_mean_w[1] == -7e4  # flat group: exact, walkers kept
+    assert np.array_equal(r.indices[3:], [3, 4, 5])
+    assert set(r.indices[:3]) <= {0, 1}
+
+
+def test_equal_weights_give_identity_and_exact_zero():
+    g = Groups([10, 10])
+    r = resample(np.zeros(20), g, np.random.default_rng(0))
+    assert r.identity and np.array_equal(r.indices, np.arange(20))
+    assert np.all(r.log_mean_w == 0.0) and np.all(r.ess == 10.0)
+
+
+@pytest.mark.parametrize("method", ["systematic", "multinomial"])
+def test_uniform_fast_path_equals_general_path(method):
+    rng = np.random.default_rng(3)
+    g = Groups(np.full(6, 40))
+    x = rng.normal(scale=3.0, size=g.N)
+    x[40:80] = 0.7  # one flat group
+    gen = Groups(np.full(6, 40))
+    gen.uniform = False
+    a = resample(x, g, np.random.default_rng(9), method)
+    b = resample(x, gen, np.random.default_rng(9), method)
+    assert np.array_equal(a.indices, b.indices)
+    assert np.allclose(a.log_mean_w, b.log_mean_w, rtol=1e-14, atol=0)
+    assert np.allclose(a.ess, b.ess, rtol=1e-12)
+    assert np.array_equal(a.indices[40:80], np.arange(40, 80))
+
+
+def test_distinct_ancestors_per_group():
+    g = Groups([3, 4])
+    assert distinct_per_group([0, 0, 2, 3, 3, 3, 6], g).tolist() == [2, 2]
+
+
+def test_bad_input_names_the_value():
+    g = Groups([2])
+    with pytest.raises(ValueError, match="nan"):
+        resample(np.array([0.0, np.nan]), g, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="'bogus'"):
+        resample(np.zeros(2), g, np.random.default_rng(0), "bogus")
+    with pytest.raises(ValueError, match="0"):
+        Groups([3, 0])
