@@ -90,13 +90,14 @@ def _to_py(x):
 class NpzBackend(MemoryBackend):
     """In memory, plus an atomic .npz at every checkpoint (see module doc).
 
-    path: the .npz file. If it exists it is loaded (meta, blocks up to its
-    last checkpoint, snapshot), ready to resume; ``reset`` starts afresh."""
+    path: the .npz file. If it exists and ``load`` is true it is loaded
+    (meta, blocks up to its last checkpoint, snapshot), ready to resume;
+    ``reset`` starts afresh (the file is replaced at the next checkpoint)."""
 
-    def __init__(self, path):
+    def __init__(self, path, load: bool = True):
         super().__init__()
         self.path = os.fspath(path)
-        if os.path.exists(self.path):
+        if load and os.path.exists(self.path):
             self._load()
 
     def _load(self):
