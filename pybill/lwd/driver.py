@@ -144,7 +144,9 @@ class LWD:
         self._hist0 = None  # history recorded before a resume (host), and the
         self._perm = None   # composed resampling indices since then
         self._anc = np.arange(self.groups.N, dtype=np.int64)
+        self._arange = np.arange(self.groups.N, dtype=np.int64)
         self._k0, self._p0 = k0, p0
+        self._resume_step = 0
         self._block = 0
         self._lsum = np.zeros(G)  # sum of log mean weights after the warm-up
         self._nacc = 0
@@ -187,11 +189,13 @@ class LWD:
             history = None
         pop = cls(eng, system, k, p, **kw)
         if step and "step" not in params:
-            if hasattr(pop, "set_step"):
-                pop.set_step(int(step))
-            else:
+            # pybill.engine keys the noise by (seed, id, pop.step): restarting
+            # the counter is all an exact resume needs (ids: see docs/lwd.md)
+            if not hasattr(pop, "step"):
                 raise ValueError("this engine's Population cannot restart at a given step: "
                                  "exact resume impossible (see docs/lwd.md, Requests to the engine)")
+            pop.step = int(step)
+        self._resume_step = int(step)
         if history is not None and self.history_len:
             self._hist0 = (np.asarray(history[0]), np.asarray(history[1]))
             self._perm = np.arange(self.groups.N, dtype=np.int64)
@@ -242,9 +246,7 @@ class LWD:
         self._block = int(snap["block"])
         if self._block != self.backend.iteration:
             raise ValueError(f"resume: checkpoint at block {self._block} but {self.backend.iteration} blocks stored")
-        hist = (snap["history_k"], snap["history_p"]) if "history_k" in snap else None
-        self._pop = self._population(snap["k"], snap["p"], v=snap["v"], ids=snap["ids"],
-                                     step=int(snap["step"]), history=hist)
+        self._restart(snap)
         self._anc = np.asarray(snap["ancestor"], dtype=np.int64)
         # re-add the stored blocks in the same order as the live run did
         for row in self.backend.get("log_mean_w")[self.warmup or 0:]:
@@ -259,7 +261,7 @@ class LWD:
         import time
         if int(n_blocks) != n_blocks or n_blocks < 0:
             raise ValueError(f"n_blocks must be an integer >= 0, got {n_blocks!r}")
-        pop = self.population
+        self.population  # noqa: B018 (created on first use)
         if self.warmup is None:
             self.warmup = int(n_blocks) // 10
             self.backend._meta["warmup"] = self.warmup
@@ -268,12 +270,14 @@ class LWD:
         T = self.timing
         for _ in range(int(n_blocks)):
             t0 = time.perf_counter()
+            pop = self._pop  # (replaced at checkpoints)
             A = np.asarray(pop.advance(self.tau), dtype=np.float64)
             t1 = time.perf_counter()
             rng = np.random.default_rng([self.seed, self._block, _RNG_TAG])
             r = resample(alpha_w * A, self.groups, rng, self.method)
             t2 = time.perf_counter()
-            if not r.identity:
+            if not (r.identity or np.array_equal(r.indices, self._arange)):
+                # (no copy when nobody was cloned: walkers keep their ids/noise)
                 pop.gather(r.indices)
                 self._anc = self._anc[r.indices]
                 if self._perm is not None:
@@ -319,6 +323,10 @@ class LWD:
             return np.empty((0, N)), np.empty((0, N))
         hk, hp = self.population.history()
         hk, hp = np.asarray(hk), np.asarray(hp)
+        if self._hist0 is not None:
+            # rows recorded since the resume; older ring rows are stale
+            fresh = min(self.population.step - self._resume_step, self.history_len)
+            hk, hp = hk[hk.shape[0] - fresh:], hp[hp.shape[0] - fresh:]
         if self._hist0 is not None and hk.shape[0] < self.history_len:
             need = self.history_len - hk.shape[0]
             ok, op = self._hist0[0][-need:, self._perm], self._hist0[1][-need:, self._perm]
@@ -339,10 +347,22 @@ class LWD:
         """(G,) number of distinct initial walkers with surviving descendants."""
         return distinct_per_group(self._anc, self.groups)
 
+    def _restart(self, snap):
+        """Re-create the Population from a snapshot (resume, and every
+        checkpoint of a live run: both then take the same path -- the
+        engine renormalises v on upload -- so a resumed run is bit-identical
+        to an uninterrupted one)."""
+        hist = (snap["history_k"], snap["history_p"]) if "history_k" in snap else None
+        self._pop = self._population(snap["k"], snap["p"], v=snap["v"], ids=snap["ids"],
+                                     step=int(snap["step"]), history=hist)
+
     def checkpoint(self, **extra):
-        """Hand the current snapshot to the backend (a file backend writes it)."""
-        self.backend.checkpoint(self.snapshot(), Lambda=self.Lambda(), ancestors=self.ancestors(),
+        """Hand the current snapshot to the backend (a file backend writes it)
+        and continue from that snapshot (see ``_restart``)."""
+        snap = self.snapshot()
+        self.backend.checkpoint(snap, Lambda=self.Lambda(), ancestors=self.ancestors(),
                                 complete=np.bool_(False), **extra)
+        self._restart(snap)
 
     def result(self, final: bool = False) -> Result:
         """The Result now (``final=True`` also checkpoints it as complete)."""
