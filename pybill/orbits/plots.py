@@ -20,7 +20,7 @@ def draw_orbit(table: Table, orbit: PeriodicOrbit, ax=None, **kw):
         draw_table = None
     if draw_table is not None:
         fig = draw_table(table, ax=ax, orbit_points=pts, **kw)
-        fig.axes[0].set_title(f"{table.name}\nperiod {orbit.period} {orbit.code}, s = {orbit.trace:.6g} "
+        (ax if ax is not None else fig.axes[0]).set_title(f"{table.name}\nperiod {orbit.period} {orbit.code}, s = {orbit.trace:.6g} "
                               f"({orbit.kind})", fontsize=9)
         return fig
     import matplotlib.pyplot as plt
