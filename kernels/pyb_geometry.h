@@ -1,0 +1,131 @@
+/* pyb_geometry.h -- tables as packed pieces, and boundary points.
+ *
+ * A table is a run of pieces in midpoint form (pybill.geometry.table). The
+ * engine packs every piece as PYB_NPF reals (pybill/engine/systems.py):
+ *   0 Mx   1 My   2 ux   3 uy      midpoint M, unit CCW tangent u at M
+ *   4 kap  5 L    6 k_mid  7 start curvature 1/R (0: segment), length,
+ *                                  Birkhoff k of M and of the piece's start
+ *   8 invk                         1/kap (0 for a segment)
+ *   9 hs   10 hc                   sin(Theta)/kap and cos(Theta), Theta = kap L/2
+ *                                  the half angle (segment: L/2 and 1)
+ *   11 tol 12 hlf                 S_TOL * L/2 and L/2
+ *   13 P   14 invP                 perimeter of the table and 1/P
+ * and the tables of one launch are concatenated, table t owning pieces
+ * toff[t] .. toff[t+1]-1. Each work item copies the pieces of its lanes'
+ * tables once per launch into registers (struct pieces), PYB_MAXP slots
+ * (compile-time: the most pieces of any table in the launch); slots beyond
+ * a lane's table are dead (live = 0) and never selected.
+ */
+#ifndef PYB_GEOMETRY_H
+#define PYB_GEOMETRY_H
+
+#include "pyb_real.h"
+
+#define PYB_NPF 16
+#ifndef PYB_MAXP
+#define PYB_MAXP 4
+#endif
+
+typedef struct {
+    realv Mx[PYB_MAXP], My[PYB_MAXP], ux[PYB_MAXP], uy[PYB_MAXP];
+    realv kap[PYB_MAXP], L[PYB_MAXP], kmid[PYB_MAXP], start[PYB_MAXP];
+    realv invk[PYB_MAXP], hs[PYB_MAXP], hc[PYB_MAXP], tol[PYB_MAXP], hlf[PYB_MAXP];
+    intv live[PYB_MAXP];
+    realv P, invP;
+} pieces;
+
+/* Copy the pieces of the lanes' tables (lane l has table tix[l]) into *pc. */
+inline void load_pieces(pieces *pc, __global const real *pk, __global const int *toff,
+                        const int *tix)
+{
+    real buf[PYB_NPF][PYB_W];
+    for (int j = 0; j < PYB_MAXP; j++) {
+        int livebuf[PYB_W];
+        for (int l = 0; l < PYB_W; l++) {
+            int b = toff[tix[l]], np = toff[tix[l] + 1] - b;
+            int jj = j < np ? j : np - 1; /* dead slot: a copy of the last piece */
+            livebuf[l] = j < np;
+            for (int f = 0; f < PYB_NPF; f++) buf[f][l] = pk[(b + jj) * PYB_NPF + f];
+        }
+#if PYB_W == 1
+        pc->Mx[j] = buf[0][0]; pc->My[j] = buf[1][0]; pc->ux[j] = buf[2][0]; pc->uy[j] = buf[3][0];
+        pc->kap[j] = buf[4][0]; pc->L[j] = buf[5][0]; pc->kmid[j] = buf[6][0]; pc->start[j] = buf[7][0];
+        pc->invk[j] = buf[8][0]; pc->hs[j] = buf[9][0]; pc->hc[j] = buf[10][0]; pc->tol[j] = buf[11][0];
+        pc->hlf[j] = buf[12][0];
+        pc->live[j] = livebuf[0];
+        if (j == 0) { pc->P = buf[13][0]; pc->invP = buf[14][0]; }
+#else
+        pc->Mx[j] = vload8(0, buf[0]); pc->My[j] = vload8(0, buf[1]);
+        pc->ux[j] = vload8(0, buf[2]); pc->uy[j] = vload8(0, buf[3]);
+        pc->kap[j] = vload8(0, buf[4]); pc->L[j] = vload8(0, buf[5]);
+        pc->kmid[j] = vload8(0, buf[6]); pc->start[j] = vload8(0, buf[7]);
+        pc->invk[j] = vload8(0, buf[8]); pc->hs[j] = vload8(0, buf[9]);
+        pc->hc[j] = vload8(0, buf[10]); pc->tol[j] = vload8(0, buf[11]);
+        pc->hlf[j] = vload8(0, buf[12]);
+        pc->live[j] = TO_INTV(vload8(0, livebuf)) != 0;
+        if (j == 0) { pc->P = vload8(0, buf[13]); pc->invP = vload8(0, buf[14]); }
+#endif
+    }
+}
+
+/* Lane-wise a[idx] for a per-piece array a (idx in [0, PYB_MAXP)). */
+inline realv selp(const realv *a, intv idx)
+{
+#if PYB_W == 1
+    return a[idx];
+#else
+    realv r = a[0];
+#pragma unroll
+    for (int j = 1; j < PYB_MAXP; j++) r = (idx == j) ? a[j] : r;
+    return r;
+#endif
+}
+
+/* Birkhoff k -> (piece idx, local s in [-L/2, L/2]), exactly as
+ * Table.local: k is first reduced to [0, P); off_j = (k - start_j) mod P;
+ * the first piece with off_j < L_j wins, else (rounding at a joint) the
+ * piece with the smallest |off_j - L_j|; s = off - L/2, clamped. */
+inline void pyb_local(const pieces *pc, realv k, intv *idx_out, realv *s_out)
+{
+    k = (k >= pc->P) ? k - pc->P : k;
+    k = (k < RC(0.0)) ? k + pc->P : k;
+    intv idx = (intv)(-1);
+    realv offsel = RC(0.0), hlfsel = RC(0.0);
+#pragma unroll
+    for (int j = 0; j < PYB_MAXP; j++) {
+        realv off = k - pc->start[j];
+        off = (off < RC(0.0)) ? off + pc->P : off;
+        intv take = (idx < 0) & (off < pc->L[j]) & pc->live[j];
+        idx = take ? (intv)j : idx;
+        offsel = take ? off : offsel;
+        hlfsel = take ? pc->hlf[j] : hlfsel;
+    }
+    if (ANY(idx < 0)) { /* between pieces by rounding: nearest piece end */
+        intv none = idx < 0;
+        realv best = PYB_INF;
+#pragma unroll
+        for (int j = 0; j < PYB_MAXP; j++) {
+            realv off = k - pc->start[j];
+            off = (off < RC(0.0)) ? off + pc->P : off;
+            realv dist = fabs(off - pc->L[j]);
+            intv take = none & (dist < best) & pc->live[j];
+            best = take ? dist : best;
+            idx = take ? (intv)j : idx;
+            offsel = take ? off : offsel;
+            hlfsel = take ? pc->hlf[j] : hlfsel;
+        }
+    }
+    realv s = offsel - hlfsel;
+    *s_out = fmin(fmax(s, -hlfsel), hlfsel);
+    *idx_out = idx;
+}
+
+/* k of local s on piece idx, as Table.k_of: (k_mid + s) mod P. */
+inline realv pyb_k_of(const pieces *pc, intv idx, realv s)
+{
+    realv k = selp(pc->kmid, idx) + s;
+    k = (k < RC(0.0)) ? k + pc->P : k;
+    return (k >= pc->P) ? k - pc->P : k;
+}
+
+#endif

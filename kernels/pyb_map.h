@@ -1,0 +1,158 @@
+/* pyb_map.h -- one collision of the billiard map and of its tangent map.
+ *
+ * The arithmetic choices are those of pybill/dynamics/billiard_map.py (read
+ * its docstring); what differs is only how values are obtained, to avoid
+ * expensive operations:
+ *
+ *  * Boundary point of (piece i, s): with theta = kap s and one sincos of
+ *    theta/2 (sh, ch):  a = s sinc(theta) = 2 sh ch / kap,
+ *    b = s versc(theta) = 2 sh^2 / kap  (segment: a = s, b = 0), x = M + a u + b n,
+ *    tangent T = cos(theta) u + sin(theta) n.
+ *  * Flight to piece j != i: kap t^2 + 2 B t + C = 0, larger root in the
+ *    cancellation-free form (one sqrt, one division per piece).
+ *  * Same arc: the exact advance by the angle 2 phi, done as a rotation of
+ *    (cos theta, sin theta) by (cos 2phi, sin 2phi) = (p^2 - sin^2, 2 p sin):
+ *    no atan2; the chord is 2 sin(phi)/kap; p is kept exactly.
+ *  * Piece test without atan2: the hit point has angle theta on piece j's
+ *    circle with (cos, sin) = (X, Y) = (1 - kap y.n, kap y.u); |theta| <= Theta
+ *    iff sin(Theta - |theta|) >= 0, and sin(Theta - |theta|)/kap =
+ *    hs X - hc |y.u| (segment: L/2 - |y.u|), compared with -S_TOL L/2 as in
+ *    the reference (same test to first order in the violation).
+ *  * Only the winning piece's s is computed: s = atan2(Y, X)/kap (segment:
+ *    s = y.u), clamped into the piece; its tangent X u + Y n needs no trig
+ *    (at a clamp: (cos Theta, +-sin Theta)).
+ *  * Corner fallback (no valid piece): the candidate with t > 0 and the
+ *    smallest violation wins, as in the reference.
+ *
+ * Tangent map, paper eq. (f:linstab) / Appendix B, in the orthogonal section
+ * (dr, dv) after the collision, with K' = -kap' (pybill sign convention):
+ *     D = [[1, tau], [g, 1 + g tau]],  g = 2K'/sin(phi') = -2 kap'/sin(phi')
+ * applied as dr' = dr + tau dv, dv' = g dr' + dv.
+ */
+#ifndef PYB_MAP_H
+#define PYB_MAP_H
+
+#include "pyb_geometry.h"
+
+typedef struct {
+    intv j;      /* piece hit */
+    realv s;     /* local coordinate on it */
+    realv p;     /* outgoing cos(phi) */
+    realv tau;   /* flight length */
+    realv kap;   /* curvature of the piece hit */
+} pyb_hit;
+
+inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
+{
+    /* boundary point x, tangent T and (cos, sin) of theta0 on piece i0 */
+    realv kap0 = selp(pc->kap, i0), invk0 = selp(pc->invk, i0);
+    realv ux0 = selp(pc->ux, i0), uy0 = selp(pc->uy, i0);
+    intv arc0 = kap0 > RC(0.0);
+    realv ch;
+    realv sh = sincos(RC(0.5) * kap0 * s0, &ch);
+    realv a = arc0 ? RC(2.0) * sh * ch * invk0 : s0;
+    realv b = arc0 ? RC(2.0) * sh * sh * invk0 : RC(0.0);
+    realv C0 = RC(1.0) - RC(2.0) * sh * sh, S0 = RC(2.0) * sh * ch;
+    realv x = selp(pc->Mx, i0) + a * ux0 - b * uy0;
+    realv y = selp(pc->My, i0) + a * uy0 + b * ux0;
+    realv Tx = C0 * ux0 - S0 * uy0, Ty = C0 * uy0 + S0 * ux0;
+    /* outgoing direction d = p T + sin(phi) rot90(T) */
+    realv sp = sqrt((RC(1.0) - p) * (RC(1.0) + p));
+    realv dx = p * Tx - sp * Ty, dy = p * Ty + sp * Tx;
+    /* same arc: rotation by 2 phi, chord 2 sin(phi)/kap */
+    realv c2 = (p - sp) * (p + sp), s2 = RC(2.0) * p * sp;
+    realv Xs = C0 * c2 - S0 * s2, Ys = S0 * c2 + C0 * s2;
+    realv ts = arc0 ? RC(2.0) * sp * invk0 : PYB_INF;
+
+    realv tbest = PYB_INF, Xb = RC(1.0), Yb = RC(0.0), yub = RC(0.0);
+    intv jb = (intv)(-1);
+    realv vfb = PYB_INF, tfb = RC(0.0), Xf = RC(1.0), Yf = RC(0.0), yuf = RC(0.0);
+    intv jf = i0;
+#pragma unroll
+    for (int j = 0; j < PYB_MAXP; j++) {
+        realv kj = pc->kap[j], ikj = pc->invk[j], uxj = pc->ux[j], uyj = pc->uy[j];
+        realv y0x = x - pc->Mx[j], y0y = y - pc->My[j];
+        /* inward normal n = rot90(u) = (-uy, ux) */
+        realv dn = -dx * uyj + dy * uxj, y0n = -y0x * uyj + y0y * uxj;
+        realv B = kj * (y0x * dx + y0y * dy) - dn;
+        realv C = kj * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;
+        realv disc = B * B - kj * C;
+        realv sq = sqrt(fmax(disc, RC(0.0)));
+        realv t = (B > RC(0.0)) ? -C / (B + sq) : ((kj > RC(0.0)) ? (-B + sq) * ikj : PYB_INF);
+        t = ((disc >= RC(0.0)) & isfinite(t)) ? t : PYB_INF;
+        realv tt = isfinite(t) ? t : RC(0.0);
+        realv hx = y0x + tt * dx, hy = y0y + tt * dy;
+        realv yu = hx * uxj + hy * uyj, yn = -hx * uyj + hy * uxj;
+        realv X = RC(1.0) - kj * yn, Y = kj * yu;
+        realv margin = pc->hs[j] * X - pc->hc[j] * fabs(yu);
+        /* the current piece: exact same-arc advance instead */
+        intv same = i0 == (intv)j;
+        t = same ? ts : t;
+        X = same ? Xs : X;
+        Y = same ? Ys : Y;
+        yu = same ? RC(0.0) : yu;
+        margin = same ? pc->hs[j] * Xs - pc->hc[j] * fabs(Ys) * ikj : margin;
+        intv fin = isfinite(t);
+        intv valid = (margin >= -pc->tol[j]) & fin & ((t > T_MIN) | same) & pc->live[j];
+        intv better = valid & (t < tbest);
+        tbest = better ? t : tbest;
+        jb = better ? (intv)j : jb;
+        Xb = better ? X : Xb;
+        Yb = better ? Y : Yb;
+        yub = better ? yu : yub;
+        /* fallback: smallest violation among t > 0 */
+        realv viol = fmax(-margin, RC(0.0));
+        intv fbetter = fin & (t > RC(0.0)) & pc->live[j] & (viol < vfb);
+        vfb = fbetter ? viol : vfb;
+        tfb = fbetter ? t : tfb;
+        jf = fbetter ? (intv)j : jf;
+        Xf = fbetter ? X : Xf;
+        Yf = fbetter ? Y : Yf;
+        yuf = fbetter ? yu : yuf;
+    }
+    intv none = jb < 0;
+    if (ANY(none)) {
+        jb = none ? jf : jb;
+        tbest = none ? tfb : tbest;
+        Xb = none ? Xf : Xb;
+        Yb = none ? Yf : Yb;
+        yub = none ? yuf : yub;
+    }
+    pyb_hit h;
+    h.j = jb;
+    h.tau = tbest;
+    realv kw = selp(pc->kap, jb), hlf = selp(pc->hlf, jb);
+    h.kap = kw;
+    intv arcw = kw > RC(0.0);
+    realv sraw = arcw ? atan2(Yb, Xb) * selp(pc->invk, jb) : yub;
+    realv s = fmin(fmax(sraw, -hlf), hlf);
+    intv clamped = s != sraw;
+    if (ANY(clamped)) { /* on the joint: (cos, sin) of +-Theta */
+        realv hc = selp(pc->hc, jb), hsk = selp(pc->hs, jb) * kw;
+        Xb = clamped ? hc : Xb;
+        Yb = clamped ? ((sraw > RC(0.0)) ? hsk : -hsk) : Yb;
+    }
+    h.s = s;
+    realv uxw = selp(pc->ux, jb), uyw = selp(pc->uy, jb);
+    realv Tnx = Xb * uxw - Yb * uyw, Tny = Xb * uyw + Yb * uxw;
+    realv pn = fmin(fmax(dx * Tnx + dy * Tny, RC(-1.0)), RC(1.0));
+    h.p = (jb == i0) ? p : pn;
+    return h;
+}
+
+/* Tangent vector (v0, v1) = (dr, dv) through D; returns |D v|^2 and leaves
+ * (v0, v1) normalised. */
+inline realv pyb_tangent_step(realv *v0, realv *v1, realv tau, realv kap, realv p)
+{
+    realv sp = fmax(sqrt((RC(1.0) - p) * (RC(1.0) + p)), SP_MIN);
+    realv g = RC(-2.0) * kap / sp;
+    realv a = *v0 + tau * *v1;
+    realv b = g * a + *v1;
+    realv n2 = a * a + b * b;
+    realv r = rsqrt(n2);
+    *v0 = a * r;
+    *v1 = b * r;
+    return n2;
+}
+
+#endif

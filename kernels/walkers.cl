@@ -1,0 +1,187 @@
+/* walkers.cl -- the walker engine: advance a population, copy walkers.
+ *
+ * Build options (pybill/engine/programs.py):
+ *   PYB_SINGLE, PYB_W (pyb_real.h); PYB_MAXP (pyb_geometry.h);
+ *   PYB_TESTMAP 0 = billiards (default), 1 = cat, 2 = baker (pyb_testmaps.h);
+ *   PYB_TANGENT 0/1 (tangent vectors and log-stretch), PYB_NOISE 0/1,
+ *   PYB_HISTORY 0/1 (ring buffer of recorded phase points).
+ *
+ * Walker state lives in structure-of-arrays buffers of npad = nvec * PYB_W
+ * slots (the population is padded to a multiple of PYB_W):
+ *   k, p   phase point (Birkhoff k, cos phi; for test maps x, y)
+ *   v0, v1 unit tangent vector (dr, dv) in the orthogonal section
+ *   tidx   table index (int), ids (ulong) stable walker id
+ *   logA   log-stretch accumulated by this launch (added to the buffer)
+ *   hk, hp history ring, row r at hk[r * npad ...], hlen rows
+ */
+#include "pyb_real.h"
+#ifndef PYB_TESTMAP
+#define PYB_TESTMAP 0
+#endif
+#if PYB_TESTMAP == 0
+#include "pyb_map.h"
+#else
+#include "pyb_testmaps.h"
+#endif
+#if PYB_NOISE
+#include "pyb_rng.h"
+#endif
+
+#ifdef PYB_SINGLE
+#if PYB_W == 1
+typedef int bitsv;
+#define AS_BITS(x) as_int(x)
+#define FROM_BITS(x) as_float(x)
+#else
+typedef int8 bitsv;
+#define AS_BITS(x) as_int8(x)
+#define FROM_BITS(x) as_float8(x)
+#endif
+#define MANT_BITS 23
+#define EXP_MASK 0xff
+#define MANT_MASK 0x007fffff
+#define HALF_BITS 0x3f000000
+#define EXP_BIAS_HALF 126
+#else
+#if PYB_W == 1
+typedef long bitsv;
+#define AS_BITS(x) as_long(x)
+#define FROM_BITS(x) as_double(x)
+#else
+typedef long8 bitsv;
+#define AS_BITS(x) as_long8(x)
+#define FROM_BITS(x) as_double8(x)
+#endif
+#define MANT_BITS 52
+#define EXP_MASK 0x7ffL
+#define MANT_MASK 0x000fffffffffffffL
+#define HALF_BITS 0x3fe0000000000000L
+#define EXP_BIAS_HALF 1022
+#endif
+
+/* One work item advances PYB_W consecutive walkers by nsteps collisions
+ * (global collision numbers step0 .. step0 + nsteps - 1). Per collision:
+ *   1. the billiard map (pyb_map.h) or the test map (pyb_testmaps.h);
+ *   2. [PYB_TANGENT] the tangent map D of eq. (f:linstab), renormalised;
+ *      |D v|^2 is multiplied into a mantissa m in [1/2, 1) whose binary
+ *      exponent is moved into an integer each step (no log per step): at the
+ *      end logA += (e log 2 + log m) / 2;
+ *   3. [PYB_NOISE] k += eps g1 wrapped mod the perimeter, p += eps g2
+ *      reflected into (-1, 1) (test maps: both wrapped mod 1), with
+ *      (g1, g2) ~ N(0, 1) from Philox keyed by (seed, id, collision number);
+ *   4. [PYB_HISTORY] every hevery-th collision (global count) the phase point
+ *      goes to history row ((count / hevery) - 1) mod hlen. */
+__kernel void advance(__global real *k, __global real *p, __global real *v0g, __global real *v1g,
+                      __global const int *tidx, __global const ulong *ids, __global real *logA,
+                      __global const real *pk, __global const int *toff,
+                      const uint nsteps, const ulong step0, const ulong seed, const real eps,
+                      __global real *hk, __global real *hp, const uint hlen, const uint hevery,
+                      const uint nvec)
+{
+    const uint g = get_global_id(0);
+    if (g >= nvec) return;
+    realv K = VLOADR(g, k), Pp = VLOADR(g, p);
+#if PYB_TESTMAP == 0
+    int tix[PYB_W];
+    for (int l = 0; l < PYB_W; l++) tix[l] = tidx[g * PYB_W + l];
+    pieces pc;
+    load_pieces(&pc, pk, toff, tix);
+#endif
+#if PYB_TANGENT
+    realv V0 = VLOADR(g, v0g), V1 = VLOADR(g, v1g);
+    realv m = RC(1.0);
+    bitsv e = (bitsv)0;
+#else
+    realv V0 = RC(0.0), V1 = RC(0.0);
+#endif
+#if PYB_NOISE
+    ulongv id = VLOADUL(g, ids);
+#endif
+    for (uint st = 0; st < nsteps; st++) {
+        const ulong n = step0 + st;
+#if PYB_TESTMAP == 0
+        intv i0;
+        realv s0;
+        pyb_local(&pc, K, &i0, &s0);
+        pyb_hit h = pyb_map_step(&pc, i0, s0, Pp);
+#if PYB_TANGENT
+        realv n2 = pyb_tangent_step(&V0, &V1, h.tau, h.kap, h.p);
+#endif
+        K = pyb_k_of(&pc, h.j, h.s);
+        Pp = h.p;
+#else
+        realv n2 = pyb_testmap_step(&K, &Pp, &V0, &V1, pk, PYB_TANGENT);
+#endif
+#if PYB_TANGENT
+        m *= n2;
+        bitsv bits = AS_BITS(m);
+        e += ((bits >> MANT_BITS) & EXP_MASK) - EXP_BIAS_HALF;
+        m = FROM_BITS((bits & MANT_MASK) | HALF_BITS);
+#endif
+#if PYB_NOISE
+        realv g1, g2;
+        pyb_gauss2(seed, n, id, &g1, &g2);
+#if PYB_TESTMAP == 0
+        K = K + eps * g1;
+        K = K - pc.P * floor(K * pc.invP);
+        K = (K < RC(0.0)) ? K + pc.P : K;
+        K = (K >= pc.P) ? K - pc.P : K;
+        realv q = Pp + eps * g2;
+        realv r = q + RC(1.0);
+        r = r - RC(4.0) * floor(RC(0.25) * r); /* triangle-wave fold of q into [-1, 1] */
+        realv f = (r <= RC(2.0)) ? r - RC(1.0) : RC(3.0) - r;
+        q = (fabs(q) <= RC(1.0)) ? q : f;
+        Pp = fmin(fmax(q, -P_MAX), P_MAX);
+#else
+        K = K + eps * g1;
+        K = K - floor(K);
+        K = (K >= RC(1.0)) ? K - RC(1.0) : K;
+        Pp = Pp + eps * g2;
+        Pp = Pp - floor(Pp);
+        Pp = (Pp >= RC(1.0)) ? Pp - RC(1.0) : Pp;
+#endif
+#endif
+#if PYB_HISTORY
+        if ((n + 1) % hevery == 0) {
+            ulong row = ((n + 1) / hevery - 1) % hlen;
+            VSTORER(K, row * nvec + g, hk);
+            VSTORER(Pp, row * nvec + g, hp);
+        }
+#endif
+    }
+    VSTORER(K, g, k);
+    VSTORER(Pp, g, p);
+#if PYB_TANGENT
+    VSTORER(V0, g, v0g);
+    VSTORER(V1, g, v1g);
+    realv la = RC(0.5) * (TO_REALV(e) * RC(0.69314718055994530942) + log(m));
+    VSTORER(VLOADR(g, logA) + la, g, logA);
+#endif
+}
+
+/* One work item per new slot i: the walker old[src[i]] is copied into slot i
+ * of the new buffers (phase point, tangent vector, table index and its
+ * history column), and gets the fresh id id_base + i. */
+__kernel void gather(__global const long *src, const uint nnew,
+                     __global const real *k, __global const real *p, __global const real *v0,
+                     __global const real *v1, __global const int *tidx,
+                     __global real *k2, __global real *p2, __global real *v02, __global real *v12,
+                     __global int *tidx2, __global ulong *ids2, const ulong id_base,
+                     __global const real *hk, __global const real *hp,
+                     __global real *hk2, __global real *hp2, const uint hlen,
+                     const uint nold)
+{
+    const uint i = get_global_id(0);
+    if (i >= nnew) return;
+    const long j = src[i];
+    k2[i] = k[j];
+    p2[i] = p[j];
+    v02[i] = v0[j];
+    v12[i] = v1[j];
+    tidx2[i] = tidx[j];
+    ids2[i] = id_base + i;
+    for (uint r = 0; r < hlen; r++) {
+        hk2[(ulong)r * nnew + i] = hk[(ulong)r * nold + j];
+        hp2[(ulong)r * nnew + i] = hp[(ulong)r * nold + j];
+    }
+}

@@ -1,0 +1,71 @@
+"""The Engine: an OpenCL context and queue on one device, a precision and a
+vector width, and the kernels built for them."""
+from __future__ import annotations
+
+import numpy as np
+
+from .device import has_fp64, select_device
+from .errors import EngineError
+from .programs import get_program
+
+PRECISIONS = ("double", "single")
+
+
+class Engine:
+    """OpenCL device + precision for walker populations.
+
+    device: None (``PYOPENCL_CTX``, else the first device with fp64), an int
+        index into ``list_devices()``, a substring of a device/platform name,
+        or a ``pyopencl.Device``.
+    precision: ``"double"`` (default) or ``"single"`` (float32 kernels, for
+        devices with weak or no fp64).
+    width: walkers per work item, 1 (scalar kernel) or 8 (explicit
+        double8/float8 vectors). Default: 8 on CPU devices (PoCL does not
+        vectorise the step loop by itself), 1 on GPUs.
+
+    Raises ValueError for bad arguments and EngineError when no suitable
+    device exists.
+    """
+
+    def __init__(self, device=None, precision: str = "double", width: int | None = None):
+        import pyopencl as cl
+
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be 'double' or 'single', got {precision!r}")
+        self.precision = precision
+        self.device = select_device(device, need_fp64=(precision == "double"))
+        if width is None:
+            width = 8 if self.device.type & cl.device_type.CPU else 1
+        if width not in (1, 8):
+            raise ValueError(f"width must be 1 or 8, got {width!r}")
+        self.width = int(width)
+        self.context = cl.Context([self.device])
+        self.queue = cl.CommandQueue(self.context)
+        self.dtype = np.dtype(np.float64 if precision == "double" else np.float32)
+
+    @property
+    def fp64(self) -> bool:
+        return has_fp64(self.device)
+
+    @property
+    def name(self) -> str:
+        """'device name (platform name)'."""
+        return f"{self.device.name.strip()} ({self.device.platform.name.strip()})"
+
+    def defines(self, **extra) -> dict:
+        """Build defines for this engine (precision, width) plus ``extra``."""
+        d = {"PYB_W": self.width}
+        if self.precision == "single":
+            d["PYB_SINGLE"] = True
+        d.update(extra)
+        return d
+
+    def program(self, name: str = "walkers.cl", **extra):
+        """The cached program ``name`` built with this engine's defines + extra."""
+        try:
+            return get_program(self.context, name, self.defines(**extra))
+        except EngineError:
+            raise
+
+    def __repr__(self):
+        return f"Engine({self.name!r}, precision={self.precision!r}, width={self.width})"

@@ -1,0 +1,314 @@
+"""A population of walkers held on an OpenCL device.
+
+Memory per walker (double): k, p, v0, v1, logA (8 bytes each), table index
+(4), id (8) = 52 bytes, twice during ``gather`` (old and new buffers), plus
+2 * 8 * history_len for the history ring.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..geometry.table import Table
+from .engine import Engine
+from .systems import TestMap, pack_tables
+
+# walker-steps per launch above which advance() splits into several launches
+# (results are bit-identical either way; keeps each launch short)
+MAX_WORK_PER_LAUNCH = 1 << 27
+
+
+class PopulationState(NamedTuple):
+    """Host copy of a population. k, p, table_index, ids: (N,); v: (N, 2)."""
+    k: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+    table_index: np.ndarray
+    ids: np.ndarray
+    step: int
+
+
+def _int_arg(name, v, lo=0):
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {v!r}")
+    v = int(v)
+    if v < lo:
+        raise ValueError(f"{name} must be >= {lo}, got {v}")
+    return v
+
+
+class Population:
+    """N walkers (phase point, tangent vector, log-stretch, table, id) on a device.
+
+    engine: an Engine. system: a Table, a list of Tables (then
+    ``table_index`` (N,) picks each walker's table) or a TestMap.
+    k, p: (N,) initial phase points (Birkhoff k in length units, p = cos phi;
+    for a TestMap x, y in [0, 1)); k is reduced modulo the perimeter.
+    v: (N, 2) initial tangent vectors (dr, dv), normalised (default (1,1)/sqrt 2).
+    ids: (N,) uint64 stable walker ids (default arange(N)); the noise of a
+    walker at collision n is keyed by (seed, id, n). seed: int in [0, 2^64).
+    eps: noise strength >= 0 (0: deterministic map; see docs/engine.md).
+    history_len, history_every: keep the last history_len phase points
+    recorded at every history_every-th collision. tangent: evolve tangent
+    vectors (advance() then returns the log-stretch; False: returns None).
+    local_size: OpenCL work-group size (None: the runtime's choice).
+    """
+
+    def __init__(self, engine: Engine, system, k, p, *, v=None, table_index=None, ids=None, seed=0,
+                 eps=0.0, history_len=0, history_every=1, tangent=True, local_size=None):
+        import pyopencl as cl
+
+        if not isinstance(engine, Engine):
+            raise ValueError(f"engine must be a pybill.engine.Engine, got {type(engine).__name__}")
+        self.engine = eng = engine
+        k = np.atleast_1d(np.asarray(k, dtype=np.float64))
+        p = np.atleast_1d(np.asarray(p, dtype=np.float64))
+        if k.ndim != 1 or k.shape != p.shape or k.size == 0:
+            raise ValueError(f"k and p must be 1-d arrays of the same length >= 1, got shapes {k.shape}, {p.shape}")
+        n = k.size
+        if not (np.all(np.isfinite(k)) and np.all(np.isfinite(p))):
+            raise ValueError("k and p must be finite")
+        self.system = system
+        if isinstance(system, TestMap):
+            self.tables = None
+            if table_index is not None and np.any(np.asarray(table_index) != 0):
+                raise ValueError("table_index must be 0 (or None) for a TestMap")
+            tix = np.zeros(n, np.int32)
+            pieces = system.packed()[None, :]
+            toff = np.array([0, 1], np.int32)
+            maxp = 1
+            k = np.mod(k, 1.0)
+            p = np.mod(p, 1.0)
+            k[k >= 1.0] = 0.0
+            p[p >= 1.0] = 0.0
+            testmap = system.code
+        else:
+            tables = [system] if isinstance(system, Table) else list(system)
+            if not tables or not all(isinstance(t, Table) for t in tables):
+                raise ValueError(f"system must be a Table, a non-empty list of Tables or a TestMap, got {system!r}")
+            self.tables = tables
+            if table_index is None:
+                if len(tables) > 1:
+                    raise ValueError("table_index (N,) is required when system is a list of several Tables")
+                tix = np.zeros(n, np.int32)
+            else:
+                ti = np.asarray(table_index)
+                if ti.shape != (n,) or not np.issubdtype(ti.dtype, np.integer):
+                    raise ValueError(f"table_index must be an integer array of shape ({n},), got {ti.dtype} {ti.shape}")
+                if ti.min() < 0 or ti.max() >= len(tables):
+                    raise ValueError(f"table_index values must be in [0, {len(tables)}), got range "
+                                     f"[{ti.min()}, {ti.max()}]")
+                tix = ti.astype(np.int32)
+            if np.any(np.abs(p) > 1.0):
+                raise ValueError(f"p = cos(phi) must lie in [-1, 1], got values up to {np.max(np.abs(p))}")
+            pieces, toff, maxp = pack_tables(tables, eng.precision)
+            per = np.array([t.perimeter for t in tables])[tix]
+            k = np.mod(k, per)
+            testmap = 0
+        if v is None:
+            v = np.full((n, 2), 1.0 / math.sqrt(2.0))
+        else:
+            v = np.array(v, dtype=np.float64)
+            if v.shape != (n, 2) or not np.all(np.isfinite(v)):
+                raise ValueError(f"v must be a finite array of shape ({n}, 2), got {v.shape}")
+            nv = np.hypot(v[:, 0], v[:, 1])
+            if np.any(nv == 0):
+                raise ValueError("tangent vectors v must be nonzero")
+            v = v / nv[:, None]
+        if ids is None:
+            ids = np.arange(n, dtype=np.uint64)
+        else:
+            ids = np.asarray(ids)
+            if ids.shape != (n,) or not (np.issubdtype(ids.dtype, np.integer)):
+                raise ValueError(f"ids must be an integer array of shape ({n},)")
+            if np.issubdtype(ids.dtype, np.signedinteger) and ids.min() < 0:
+                raise ValueError("ids must be >= 0")
+            ids = ids.astype(np.uint64)
+            if np.unique(ids).size != n:
+                raise ValueError("ids must be unique")
+        self.seed = _int_arg("seed", seed)
+        if self.seed >= 2**64:
+            raise ValueError(f"seed must be < 2**64, got {seed}")
+        try:
+            eps = float(eps)
+        except (TypeError, ValueError):
+            raise ValueError(f"eps must be a number >= 0, got {eps!r}") from None
+        if not (eps >= 0.0 and math.isfinite(eps)):
+            raise ValueError(f"eps must be a finite number >= 0, got {eps}")
+        self.eps = eps
+        self.history_len = _int_arg("history_len", history_len)
+        self.history_every = _int_arg("history_every", history_every, lo=1)
+        self.tangent = bool(tangent)
+        self.local_size = None if local_size is None else _int_arg("local_size", local_size, lo=1)
+        self._next_id = int(ids.max()) + 1
+
+        self._defines = dict(PYB_MAXP=maxp, PYB_TESTMAP=testmap, PYB_TANGENT=int(self.tangent),
+                             PYB_NOISE=int(eps > 0), PYB_HISTORY=int(self.history_len > 0))
+        self._advance_knl = cl.Kernel(eng.program("walkers.cl", **self._defines), "advance")
+        self._gather_knl = cl.Kernel(eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
+                                                                  "PYB_HISTORY": 0, "PYB_TANGENT": 0}), "gather")
+        mf = cl.mem_flags
+        dt = eng.dtype
+        self._pk = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pieces.astype(dt))
+        self._toff = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=toff)
+        self.step = 0
+        self._alloc_and_fill(k, p, v, tix, ids)
+
+    # ---------------------------------------------------------------- buffers
+    def _padded(self, n):
+        w = self.engine.width
+        return ((n + w - 1) // w) * w
+
+    def _new_buffers(self, npad):
+        import pyopencl as cl
+        ctx, dt = self.engine.context, self.engine.dtype
+        mf = cl.mem_flags
+        rs = dt.itemsize
+        b = {name: cl.Buffer(ctx, mf.READ_WRITE, npad * rs) for name in ("k", "p", "v0", "v1", "logA")}
+        b["tidx"] = cl.Buffer(ctx, mf.READ_WRITE, npad * 4)
+        b["ids"] = cl.Buffer(ctx, mf.READ_WRITE, npad * 8)
+        hsz = max(self.history_len * npad, 1) * rs
+        b["hk"] = cl.Buffer(ctx, mf.READ_WRITE, hsz)
+        b["hp"] = cl.Buffer(ctx, mf.READ_WRITE, hsz)
+        return b
+
+    def _alloc_and_fill(self, k, p, v, tix, ids):
+        import pyopencl as cl
+        n = k.size
+        npad = self._padded(n)
+        dt = self.engine.dtype
+        q = self.engine.queue
+
+        def pad(a, fill):
+            out = np.full((npad,) + a.shape[1:], fill, dtype=a.dtype)
+            out[:n] = a
+            return out
+
+        self.n, self._npad = n, npad
+        self._buf = self._new_buffers(npad)
+        vv = pad(v, 1.0 / math.sqrt(2.0))
+        pad_ids = np.uint64(2**64 - 1) - np.arange(npad, dtype=np.uint64)
+        ids_p = pad(ids, 0)
+        ids_p[n:] = pad_ids[n:]
+        for name, arr in (("k", pad(k, 0.0).astype(dt)), ("p", pad(p, 0.0).astype(dt)),
+                          ("v0", np.ascontiguousarray(vv[:, 0], dt)), ("v1", np.ascontiguousarray(vv[:, 1], dt)),
+                          ("tidx", pad(tix, 0).astype(np.int32)), ("ids", ids_p)):
+            cl.enqueue_copy(q, self._buf[name], np.ascontiguousarray(arr))
+        if self.history_len:
+            zero = np.zeros(self.history_len * npad, dt)
+            cl.enqueue_copy(q, self._buf["hk"], zero)
+            cl.enqueue_copy(q, self._buf["hp"], zero)
+
+    # ------------------------------------------------------------------- API
+    def advance(self, steps: int):
+        """Advance every walker by ``steps`` collisions (map, tangent map, noise,
+        history). Returns the log-stretch (N,) float64 of each walker's tangent
+        vector over these steps (natural log; None when tangent=False)."""
+        import pyopencl as cl
+        steps = _int_arg("steps", steps)
+        eng = self.engine
+        dt = eng.dtype
+        q = eng.queue
+        b = self._buf
+        if self.tangent:
+            cl.enqueue_fill_buffer(q, b["logA"], dt.type(0), 0, self._npad * dt.itemsize)
+        nvec = self._npad // eng.width
+        chunk = max(1, MAX_WORK_PER_LAUNCH // max(self._npad, 1))
+        knl = self._advance_knl
+        gsize = nvec
+        if self.local_size:
+            gsize = ((nvec + self.local_size - 1) // self.local_size) * self.local_size
+        done = 0
+        while done < steps:
+            s = min(chunk, steps - done)
+            knl(q, (gsize,), None if not self.local_size else (self.local_size,),
+                b["k"], b["p"], b["v0"], b["v1"], b["tidx"], b["ids"], b["logA"], self._pk, self._toff,
+                np.uint32(s), np.uint64(self.step), np.uint64(self.seed), dt.type(self.eps),
+                b["hk"], b["hp"], np.uint32(max(self.history_len, 1)), np.uint32(self.history_every),
+                np.uint32(nvec))
+            self.step += s
+            done += s
+        if not self.tangent:
+            q.finish()
+            return None
+        out = np.empty(self._npad, dt)
+        cl.enqueue_copy(q, out, b["logA"])
+        return out[: self.n].astype(np.float64)
+
+    def gather(self, indices):
+        """Replace the population by old[indices], copied on the device.
+
+        indices: (N_new,) integers in [0, N). Each new walker keeps its
+        parent's phase point, tangent vector, table index and history, and
+        gets a fresh unique id from a running counter, in slot order."""
+        import pyopencl as cl
+        idx = np.asarray(indices)
+        if idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
+            raise ValueError(f"indices must be a non-empty 1-d integer array, got {idx.dtype} {idx.shape}")
+        if idx.min() < 0 or idx.max() >= self.n:
+            raise ValueError(f"indices must lie in [0, {self.n}), got range [{idx.min()}, {idx.max()}]")
+        nn = idx.size
+        npad = self._padded(nn)
+        src = np.zeros(npad, np.int64)
+        src[:nn] = idx
+        eng = self.engine
+        ctx, q = eng.context, eng.queue
+        src_b = cl.Buffer(ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=src)
+        old, new = self._buf, self._new_buffers(npad)
+        base = self._next_id
+        self._gather_knl(q, (npad,), None, src_b, np.uint32(npad),
+                                old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
+                                new["k"], new["p"], new["v0"], new["v1"], new["tidx"], new["ids"],
+                                np.uint64(base), old["hk"], old["hp"], new["hk"], new["hp"],
+                                np.uint32(self.history_len), np.uint32(self._npad))
+        self._buf = new
+        self.n, self._npad = nn, npad
+        self._next_id = base + nn
+        for o in old.values():
+            o.release()
+
+    def to_host(self) -> PopulationState:
+        """Copy the population to the host (float64 arrays; see PopulationState)."""
+        import pyopencl as cl
+        q = self.engine.queue
+        dt = self.engine.dtype
+        out = {}
+        for name, t in (("k", dt), ("p", dt), ("v0", dt), ("v1", dt), ("tidx", np.int32), ("ids", np.uint64)):
+            a = np.empty(self._npad, t)
+            cl.enqueue_copy(q, a, self._buf[name])
+            out[name] = a[: self.n]
+        v = np.stack([out["v0"], out["v1"]], axis=1).astype(np.float64)
+        return PopulationState(out["k"].astype(np.float64), out["p"].astype(np.float64), v,
+                               out["tidx"].astype(np.int64), out["ids"], self.step)
+
+    def history(self):
+        """(hk, hp), each (m, N) float64: the last m <= history_len recorded
+        phase points, oldest first (recorded after collisions history_every,
+        2 history_every, ...)."""
+        import pyopencl as cl
+        H = self.history_len
+        count = self.step // self.history_every
+        m = min(count, H)
+        if m == 0:
+            e = np.empty((0, self.n))
+            return e, e.copy()
+        dt = self.engine.dtype
+        res = []
+        for name in ("hk", "hp"):
+            a = np.empty(H * self._npad, dt)
+            cl.enqueue_copy(self.engine.queue, a, self._buf[name])
+            a = a.reshape(H, self._npad)[:, : self.n]
+            rows = (np.arange(count - m, count)) % H
+            res.append(a[rows].astype(np.float64))
+        return res[0], res[1]
+
+    @property
+    def ids(self) -> np.ndarray:
+        """Current walker ids (N,) uint64."""
+        return self.to_host().ids
+
+    def __repr__(self):
+        return (f"Population(n={self.n}, step={self.step}, eps={self.eps}, seed={self.seed}, "
+                f"engine={self.engine!r})")
