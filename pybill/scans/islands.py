@@ -69,11 +69,11 @@ class DetectSettings:
     n_candidates: int = 3      # periods tried per cluster
     n_starts: int = 3          # Newton starts per (cluster, period)
     max_jump: float = 0.05     # max unit-square distance start -> refined orbit
-    digit_walkers: int = 32
-    digit_N: int = 1000
-    area_orbits: int = 16
+    digit_walkers: int = 16
+    digit_N: int = 500
+    area_orbits: int = 12
     area_rmax: float = 0.4
-    area_N: int = 500
+    area_N: int = 300
 
     def __post_init__(self):
         if not self.alpha < 0:

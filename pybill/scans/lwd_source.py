@@ -54,7 +54,7 @@ def local_devices(backend: str):
         return [None]
     try:
         from ..engine import list_devices
-        devs = list(list_devices())
+        devs = [d.index if hasattr(d, "index") else d for d in list_devices()]
     except Exception:
         devs = []
     return devs or [None]
