@@ -114,7 +114,7 @@ def test_kill_and_resume_matches_uninterrupted(reference, tmp_path):
 
 
 def test_dask_two_workers_matches_local(reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     ref_rows, _ = reference
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
