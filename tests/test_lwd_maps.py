@@ -4,7 +4,7 @@ stretching), and the 1/N law of the finite-population bias."""
 import numpy as np
 import pytest
 
-from pybill.lwd import LWD
+from pybill.lwd import LWD, extrapolate_1_over_n
 from test_lwd_standin import population_kit
 
 ENG, POP, TESTMAP, REAL = population_kit()
@@ -68,3 +68,5 @@ def test_baker_bias_shrinks_like_one_over_n():
     se_ex = np.hypot(2 * ses[2], ses[1])
     assert abs(extrap - exact) < 4 * se_ex + 1e-3, (extrap, exact, se_ex)
     assert abs(extrap - exact) < abs(bias[2])
+    l_inf, c = extrapolate_1_over_n([16, 32, 64], means)
+    assert abs(l_inf - exact) < 4 * se_ex + 1e-3 and c < 0

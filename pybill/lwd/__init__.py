@@ -3,8 +3,9 @@
 estimator Lambda(alpha). See docs/lwd.md."""
 from .backends import MemoryBackend, NpzBackend
 from .driver import DEFAULT_EPS, DEFAULT_HISTORY, LWD
+from .estimate import extrapolate_1_over_n, lambda_estimate
 from .resample import Groups, Resampled, distinct_per_group, resample
 from .state import Result, State
 
 __all__ = ["LWD", "DEFAULT_EPS", "DEFAULT_HISTORY", "MemoryBackend", "NpzBackend", "Groups", "Resampled",
-           "distinct_per_group", "resample", "Result", "State"]
+           "distinct_per_group", "lambda_estimate", "extrapolate_1_over_n", "resample", "Result", "State"]
