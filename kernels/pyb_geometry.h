@@ -35,7 +35,7 @@ typedef struct {
 } pieces;
 
 /* Copy the pieces of the lanes' tables (lane l has table tix[l]) into *pc. */
-inline void load_pieces(pieces *pc, __global const real *pk, __global const int *toff,
+PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const int *toff,
                         const int *tix)
 {
     real buf[PYB_NPF][PYB_W];
@@ -69,7 +69,7 @@ inline void load_pieces(pieces *pc, __global const real *pk, __global const int 
 }
 
 /* Lane-wise a[idx] for a per-piece array a (idx in [0, PYB_MAXP)). */
-inline realv selp(const realv *a, intv idx)
+PYB_INLINE realv selp(const realv *a, intv idx)
 {
 #if PYB_W == 1
     return a[idx];
@@ -85,7 +85,7 @@ inline realv selp(const realv *a, intv idx)
  * Table.local: k is first reduced to [0, P); off_j = (k - start_j) mod P;
  * the first piece with off_j < L_j wins, else (rounding at a joint) the
  * piece with the smallest |off_j - L_j|; s = off - L/2, clamped. */
-inline void pyb_local(const pieces *pc, realv k, intv *idx_out, realv *s_out)
+PYB_INLINE void pyb_local(const pieces *pc, realv k, intv *idx_out, realv *s_out)
 {
     k = (k >= pc->P) ? k - pc->P : k;
     k = (k < RC(0.0)) ? k + pc->P : k;
@@ -107,7 +107,7 @@ inline void pyb_local(const pieces *pc, realv k, intv *idx_out, realv *s_out)
         for (int j = 0; j < PYB_MAXP; j++) {
             realv off = k - pc->start[j];
             off = (off < RC(0.0)) ? off + pc->P : off;
-            realv dist = fabs(off - pc->L[j]);
+            realv dist = VABS(off - pc->L[j]);
             intv take = none & (dist < best) & pc->live[j];
             best = take ? dist : best;
             idx = take ? (intv)j : idx;
@@ -116,12 +116,12 @@ inline void pyb_local(const pieces *pc, realv k, intv *idx_out, realv *s_out)
         }
     }
     realv s = offsel - hlfsel;
-    *s_out = fmin(fmax(s, -hlfsel), hlfsel);
+    *s_out = VCLAMP(s, -hlfsel, hlfsel);
     *idx_out = idx;
 }
 
 /* k of local s on piece idx, as Table.k_of: (k_mid + s) mod P. */
-inline realv pyb_k_of(const pieces *pc, intv idx, realv s)
+PYB_INLINE realv pyb_k_of(const pieces *pc, intv idx, realv s)
 {
     realv k = selp(pc->kmid, idx) + s;
     k = (k < RC(0.0)) ? k + pc->P : k;

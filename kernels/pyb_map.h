@@ -5,7 +5,7 @@
  * expensive operations:
  *
  *  * Boundary point of (piece i, s): with theta = kap s and one sincos of
- *    theta/2 (sh, ch):  a = s sinc(theta) = 2 sh ch / kap,
+ *    theta/2 (sh, ch) (polynomial, pyb_trig.h):  a = s sinc(theta) = 2 sh ch / kap,
  *    b = s versc(theta) = 2 sh^2 / kap  (segment: a = s, b = 0), x = M + a u + b n,
  *    tangent T = cos(theta) u + sin(theta) n.
  *  * Flight to piece j != i: kap t^2 + 2 B t + C = 0, larger root in the
@@ -33,6 +33,7 @@
 #define PYB_MAP_H
 
 #include "pyb_geometry.h"
+#include "pyb_trig.h"
 
 typedef struct {
     intv j;      /* piece hit */
@@ -42,14 +43,14 @@ typedef struct {
     realv kap;   /* curvature of the piece hit */
 } pyb_hit;
 
-inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
+PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
 {
     /* boundary point x, tangent T and (cos, sin) of theta0 on piece i0 */
     realv kap0 = selp(pc->kap, i0), invk0 = selp(pc->invk, i0);
     realv ux0 = selp(pc->ux, i0), uy0 = selp(pc->uy, i0);
     intv arc0 = kap0 > RC(0.0);
     realv ch;
-    realv sh = sincos(RC(0.5) * kap0 * s0, &ch);
+    realv sh = pyb_sincos_half(RC(0.5) * kap0 * s0, &ch); /* |theta/2| <= pi/2 */
     realv a = arc0 ? RC(2.0) * sh * ch * invk0 : s0;
     realv b = arc0 ? RC(2.0) * sh * sh * invk0 : RC(0.0);
     realv C0 = RC(1.0) - RC(2.0) * sh * sh, S0 = RC(2.0) * sh * ch;
@@ -77,22 +78,22 @@ inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
         realv B = kj * (y0x * dx + y0y * dy) - dn;
         realv C = kj * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;
         realv disc = B * B - kj * C;
-        realv sq = sqrt(fmax(disc, RC(0.0)));
+        realv sq = sqrt(VMAX(disc, RC(0.0)));
         realv t = (B > RC(0.0)) ? -C / (B + sq) : ((kj > RC(0.0)) ? (-B + sq) * ikj : PYB_INF);
-        t = ((disc >= RC(0.0)) & isfinite(t)) ? t : PYB_INF;
-        realv tt = isfinite(t) ? t : RC(0.0);
+        t = ((disc >= RC(0.0)) & (t < PYB_INF)) ? t : PYB_INF; /* also NaN -> inf */
+        realv tt = (t < PYB_INF) ? t : RC(0.0);
         realv hx = y0x + tt * dx, hy = y0y + tt * dy;
         realv yu = hx * uxj + hy * uyj, yn = -hx * uyj + hy * uxj;
         realv X = RC(1.0) - kj * yn, Y = kj * yu;
-        realv margin = pc->hs[j] * X - pc->hc[j] * fabs(yu);
+        realv margin = pc->hs[j] * X - pc->hc[j] * VABS(yu);
         /* the current piece: exact same-arc advance instead */
         intv same = i0 == (intv)j;
         t = same ? ts : t;
         X = same ? Xs : X;
         Y = same ? Ys : Y;
         yu = same ? RC(0.0) : yu;
-        margin = same ? pc->hs[j] * Xs - pc->hc[j] * fabs(Ys) * ikj : margin;
-        intv fin = isfinite(t);
+        margin = same ? pc->hs[j] * Xs - pc->hc[j] * VABS(Ys) * ikj : margin;
+        intv fin = t < PYB_INF;
         intv valid = (margin >= -pc->tol[j]) & fin & ((t > T_MIN) | same) & pc->live[j];
         intv better = valid & (t < tbest);
         tbest = better ? t : tbest;
@@ -101,7 +102,7 @@ inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
         Yb = better ? Y : Yb;
         yub = better ? yu : yub;
         /* fallback: smallest violation among t > 0 */
-        realv viol = fmax(-margin, RC(0.0));
+        realv viol = VMAX(-margin, RC(0.0));
         intv fbetter = fin & (t > RC(0.0)) & pc->live[j] & (viol < vfb);
         vfb = fbetter ? viol : vfb;
         tfb = fbetter ? t : tfb;
@@ -125,7 +126,7 @@ inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
     h.kap = kw;
     intv arcw = kw > RC(0.0);
     realv sraw = arcw ? atan2(Yb, Xb) * selp(pc->invk, jb) : yub;
-    realv s = fmin(fmax(sraw, -hlf), hlf);
+    realv s = VCLAMP(sraw, -hlf, hlf);
     intv clamped = s != sraw;
     if (ANY(clamped)) { /* on the joint: (cos, sin) of +-Theta */
         realv hc = selp(pc->hc, jb), hsk = selp(pc->hs, jb) * kw;
@@ -135,16 +136,16 @@ inline pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
     h.s = s;
     realv uxw = selp(pc->ux, jb), uyw = selp(pc->uy, jb);
     realv Tnx = Xb * uxw - Yb * uyw, Tny = Xb * uyw + Yb * uxw;
-    realv pn = fmin(fmax(dx * Tnx + dy * Tny, RC(-1.0)), RC(1.0));
+    realv pn = VCLAMP(dx * Tnx + dy * Tny, RC(-1.0), RC(1.0));
     h.p = (jb == i0) ? p : pn;
     return h;
 }
 
 /* Tangent vector (v0, v1) = (dr, dv) through D; returns |D v|^2 and leaves
  * (v0, v1) normalised. */
-inline realv pyb_tangent_step(realv *v0, realv *v1, realv tau, realv kap, realv p)
+PYB_INLINE realv pyb_tangent_step(realv *v0, realv *v1, realv tau, realv kap, realv p)
 {
-    realv sp = fmax(sqrt((RC(1.0) - p) * (RC(1.0) + p)), SP_MIN);
+    realv sp = VMAX(sqrt((RC(1.0) - p) * (RC(1.0) + p)), SP_MIN);
     realv g = RC(-2.0) * kap / sp;
     realv a = *v0 + tau * *v1;
     realv b = g * a + *v1;

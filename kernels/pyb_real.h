@@ -90,4 +90,15 @@ typedef long8 intv;
 #error "PYB_W must be 1 or 8"
 #endif
 
+/* PoCL neither inlines its builtins nor, without this, pybill's helpers. */
+#define PYB_INLINE inline __attribute__((always_inline))
+
+/* min, max, abs, clamp by comparison + select: PoCL calls library functions
+ * for fmin/fmax/fabs/floor/isfinite on vectors, 5x slower than a select.
+ * (NaN-free arguments only; a NaN compares false.) */
+#define VMIN(a, b) ((a) < (b) ? (a) : (b))
+#define VMAX(a, b) ((a) > (b) ? (a) : (b))
+#define VABS(x) ((x) < RC(0.0) ? -(x) : (x))
+#define VCLAMP(x, lo, hi) VMIN(VMAX((x), (lo)), (hi))
+
 #endif

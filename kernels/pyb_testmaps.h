@@ -30,7 +30,7 @@
 
 /* one step of the test map on (x, y) and, with tangent on, on (v0, v1).
  * Returns |D v|^2 (1 if tangent is off) and leaves v normalised. */
-inline realv pyb_testmap_step(realv *x, realv *y, realv *v0, realv *v1,
+PYB_INLINE realv pyb_testmap_step(realv *x, realv *y, realv *v0, realv *v1,
                               __global const real *prm, int tangent)
 {
 #if PYB_TESTMAP == 1

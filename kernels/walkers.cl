@@ -122,22 +122,32 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
         realv g1, g2;
         pyb_gauss2(seed, n, id, &g1, &g2);
 #if PYB_TESTMAP == 0
+        /* k += eps g1 mod P; p += eps g2 folded (triangle wave) into [-1, 1] */
         K = K + eps * g1;
-        K = K - pc.P * floor(K * pc.invP);
         K = (K < RC(0.0)) ? K + pc.P : K;
         K = (K >= pc.P) ? K - pc.P : K;
+        if (ANY((K < RC(0.0)) | (K >= pc.P))) { /* kicks beyond one perimeter */
+            K = K - pc.P * floor(K * pc.invP);
+            K = (K < RC(0.0)) ? K + pc.P : K;
+            K = (K >= pc.P) ? K - pc.P : K;
+        }
         realv q = Pp + eps * g2;
-        realv r = q + RC(1.0);
-        r = r - RC(4.0) * floor(RC(0.25) * r); /* triangle-wave fold of q into [-1, 1] */
-        realv f = (r <= RC(2.0)) ? r - RC(1.0) : RC(3.0) - r;
-        q = (fabs(q) <= RC(1.0)) ? q : f;
-        Pp = fmin(fmax(q, -P_MAX), P_MAX);
+        intv out = VABS(q) > RC(1.0);
+        if (ANY(out)) {
+            realv r = q + RC(1.0);
+            r = r - RC(4.0) * floor(RC(0.25) * r);
+            realv f = (r <= RC(2.0)) ? r - RC(1.0) : RC(3.0) - r;
+            q = out ? f : q;
+        }
+        Pp = VCLAMP(q, -P_MAX, P_MAX);
 #else
         K = K + eps * g1;
-        K = K - floor(K);
-        K = (K >= RC(1.0)) ? K - RC(1.0) : K;
         Pp = Pp + eps * g2;
-        Pp = Pp - floor(Pp);
+        if (ANY((K < RC(0.0)) | (K >= RC(1.0)) | (Pp < RC(0.0)) | (Pp >= RC(1.0)))) {
+            K = K - floor(K);
+            Pp = Pp - floor(Pp);
+        }
+        K = (K >= RC(1.0)) ? K - RC(1.0) : K; /* rounding of K - floor(K) */
         Pp = (Pp >= RC(1.0)) ? Pp - RC(1.0) : Pp;
 #endif
 #endif
