@@ -42,6 +42,10 @@ class Engine:
         self.context = cl.Context([self.device])
         self.queue = cl.CommandQueue(self.context)
         self.dtype = np.dtype(np.float64 if precision == "double" else np.float32)
+        # small work groups on CPUs: PoCL's pthread driver keeps the private
+        # state of all work items of a group on one stack (a segfault when the
+        # runtime picks a large group); no speed difference measured
+        self.default_local_size = 8 if self.device.type & cl.device_type.CPU else None
 
     @property
     def fp64(self) -> bool:

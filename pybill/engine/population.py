@@ -53,7 +53,9 @@ class Population:
     history_len, history_every: keep the last history_len phase points
     recorded at every history_every-th collision. tangent: evolve tangent
     vectors (advance() then returns the log-stretch; False: returns None).
-    local_size: OpenCL work-group size (None: the runtime's choice).
+    local_size: OpenCL work-group size (default: Engine.default_local_size,
+    8 on CPUs: PoCL keeps every work item's private state of a work group
+    on one thread's stack, and large groups overflow it).
     """
 
     def __init__(self, engine: Engine, system, k, p, *, v=None, table_index=None, ids=None, seed=0,
@@ -141,6 +143,8 @@ class Population:
         self.history_len = _int_arg("history_len", history_len)
         self.history_every = _int_arg("history_every", history_every, lo=1)
         self.tangent = bool(tangent)
+        if local_size is None:
+            local_size = eng.default_local_size
         self.local_size = None if local_size is None else _int_arg("local_size", local_size, lo=1)
         self._next_id = int(ids.max()) + 1
 

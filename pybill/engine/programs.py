@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import importlib.resources
 import threading
+import weakref
 
 import pyopencl as cl
 
 from .errors import EngineError
 
+# context.int_ptr -> (weakref to the Context, {(name, options): Program}). The
+# weakref check matters: a new context can reuse a dead one's address, and a
+# program of another context segfaults when launched.
 _CACHE: dict = {}
 _LOCK = threading.Lock()
 
@@ -48,13 +52,17 @@ def get_program(context: cl.Context, name: str, defines: dict) -> cl.Program:
     """The built program of kernel file ``name`` with ``defines`` in ``context``
     (built on first use, then cached). Raises EngineError on build failure."""
     opts = build_options(defines)
-    key = (context.int_ptr, name, opts)
+    key = (name, opts)
     with _LOCK:
-        prg = _CACHE.get(key)
+        entry = _CACHE.get(context.int_ptr)
+        if entry is None or entry[0]() is not context:
+            entry = _CACHE[context.int_ptr] = (weakref.ref(context), {})
+        progs = entry[1]
+        prg = progs.get(key)
         if prg is None:
             try:
                 prg = cl.Program(context, kernel_source(name)).build(options=list(opts))
             except cl.Error as e:  # pragma: no cover - message depends on the driver
                 raise EngineError(f"building {name} with {' '.join(opts)} failed:\n{e}") from e
-            _CACHE[key] = prg
+            progs[key] = prg
     return prg
