@@ -85,10 +85,18 @@ def list_devices() -> list[DeviceInfo]:
     for i, d in enumerate(all_devices()):
         out.append(DeviceInfo(
             index=i, platform=d.platform.name.strip(), name=d.name.strip(),
-            type=cl.device_type.to_string(d.type), fp64=has_fp64(d),
+            type=_type_name(d.type), fp64=has_fp64(d),
             compute_units=int(d.max_compute_units), global_mem_mib=int(d.global_mem_size >> 20),
             max_work_group_size=int(d.max_work_group_size), version=d.version.strip()))
     return out
+
+
+def _type_name(t) -> str:
+    import pyopencl as cl
+    for name in ("GPU", "CPU", "ACCELERATOR", "CUSTOM"):
+        if t & getattr(cl.device_type, name):
+            return name.lower()
+    return "other"
 
 
 def _describe(d) -> str:
