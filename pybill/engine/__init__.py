@@ -3,6 +3,13 @@ vectors, advanced in parallel on any OpenCL device (see docs/engine.md).
 
     from pybill.engine import Engine, Population, TestMap, list_devices
 """
+import os as _os
+
+if _os.environ.get("PYBILL_INTEL", "") not in ("", "0"):
+    from .intel_setup import enable as _enable_intel
+
+    _enable_intel()
+
 from .device import DeviceInfo, list_devices, select_device
 from .engine import Engine
 from .errors import EngineError

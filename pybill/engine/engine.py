@@ -21,7 +21,8 @@ class Engine:
         devices with weak or no fp64).
     width: walkers per work item, 1 (scalar kernel) or 8 (explicit
         double8/float8 vectors). Default: 8 on CPU devices (PoCL does not
-        vectorise the step loop by itself), 1 on GPUs.
+        vectorise the step loop by itself), 1 on Intel's CPU runtime (its
+        compiler vectorises across work items) and on GPUs.
 
     Raises ValueError for bad arguments and EngineError when no suitable
     device exists.
@@ -34,8 +35,10 @@ class Engine:
             raise ValueError(f"precision must be 'double' or 'single', got {precision!r}")
         self.precision = precision
         self.device = select_device(device, need_fp64=(precision == "double"))
-        if width is None:
-            width = 8 if self.device.type & cl.device_type.CPU else 1
+        is_cpu = bool(self.device.type & cl.device_type.CPU)
+        intel = "Intel(R) OpenCL" in self.device.platform.name
+        if width is None:  # Intel's runtime vectorises work items itself
+            width = 8 if is_cpu and not intel else 1
         if width not in (1, 8):
             raise ValueError(f"width must be 1 or 8, got {width!r}")
         self.width = int(width)
@@ -45,7 +48,8 @@ class Engine:
         # small work groups on CPUs: PoCL's pthread driver keeps the private
         # state of all work items of a group on one stack (a segfault when the
         # runtime picks a large group); no speed difference measured
-        self.default_local_size = 8 if self.device.type & cl.device_type.CPU else None
+        # (Intel's runtime vectorises across work items: it wants large groups)
+        self.default_local_size = (128 if intel else 8) if is_cpu else None
 
     @property
     def fp64(self) -> bool:
