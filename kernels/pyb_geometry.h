@@ -26,18 +26,41 @@
 #define PYB_MAXP 4
 #endif
 
+/* PYB_UNIFORM = 1 (one table in the launch): piece data are scalars shared
+ * by all lanes (broadcast, few registers); else one value per lane. */
+#ifndef PYB_UNIFORM
+#define PYB_UNIFORM 0
+#endif
+#if PYB_UNIFORM
+typedef real preal;
+#else
+typedef realv preal;
+#endif
+
 typedef struct {
-    realv Mx[PYB_MAXP], My[PYB_MAXP], ux[PYB_MAXP], uy[PYB_MAXP];
-    realv kap[PYB_MAXP], L[PYB_MAXP], kmid[PYB_MAXP], start[PYB_MAXP];
-    realv invk[PYB_MAXP], hs[PYB_MAXP], hc[PYB_MAXP], tol[PYB_MAXP], hlf[PYB_MAXP];
+    preal Mx[PYB_MAXP], My[PYB_MAXP], ux[PYB_MAXP], uy[PYB_MAXP];
+    preal kap[PYB_MAXP], L[PYB_MAXP], kmid[PYB_MAXP], start[PYB_MAXP];
+    preal invk[PYB_MAXP], hs[PYB_MAXP], hc[PYB_MAXP], tol[PYB_MAXP], hlf[PYB_MAXP];
     intv live[PYB_MAXP];
-    realv P, invP;
+    preal P, invP;
 } pieces;
 
 /* Copy the pieces of the lanes' tables (lane l has table tix[l]) into *pc. */
 PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const int *toff,
                         const int *tix)
 {
+#if PYB_UNIFORM
+    for (int j = 0; j < PYB_MAXP; j++) {
+        __global const real *q = pk + j * PYB_NPF;
+        pc->Mx[j] = q[0]; pc->My[j] = q[1]; pc->ux[j] = q[2]; pc->uy[j] = q[3];
+        pc->kap[j] = q[4]; pc->L[j] = q[5]; pc->kmid[j] = q[6]; pc->start[j] = q[7];
+        pc->invk[j] = q[8]; pc->hs[j] = q[9]; pc->hc[j] = q[10]; pc->tol[j] = q[11];
+        pc->hlf[j] = q[12];
+        pc->live[j] = (intv)(0) == (intv)(0); /* all true */
+    }
+    pc->P = pk[13];
+    pc->invP = pk[14];
+#else
     real buf[PYB_NPF][PYB_W];
     for (int j = 0; j < PYB_MAXP; j++) {
         int livebuf[PYB_W];
@@ -66,19 +89,18 @@ PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const 
         if (j == 0) { pc->P = vload8(0, buf[13]); pc->invP = vload8(0, buf[14]); }
 #endif
     }
+#endif
 }
 
 /* Lane-wise a[idx] for a per-piece array a (idx in [0, PYB_MAXP)). */
-PYB_INLINE realv selp(const realv *a, intv idx)
+PYB_INLINE realv selp(const preal *a, intv idx)
 {
-#if PYB_W == 1
-    return a[idx];
-#else
-    realv r = a[0];
+    /* a select chain, also for PYB_W = 1: a dynamic index into private
+     * arrays becomes a gather when the runtime vectorises work items */
+    realv r = (realv)a[0];
 #pragma unroll
     for (int j = 1; j < PYB_MAXP; j++) r = (idx == j) ? a[j] : r;
     return r;
-#endif
 }
 
 /* Birkhoff k -> (piece idx, local s in [-L/2, L/2]), exactly as

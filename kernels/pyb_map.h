@@ -71,7 +71,7 @@ PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
     intv jf = i0;
 #pragma unroll
     for (int j = 0; j < PYB_MAXP; j++) {
-        realv kj = pc->kap[j], ikj = pc->invk[j], uxj = pc->ux[j], uyj = pc->uy[j];
+        preal kj = pc->kap[j], ikj = pc->invk[j], uxj = pc->ux[j], uyj = pc->uy[j];
         realv y0x = x - pc->Mx[j], y0y = y - pc->My[j];
         /* inward normal n = rot90(u) = (-uy, ux) */
         realv dn = -dx * uyj + dy * uxj, y0n = -y0x * uyj + y0y * uxj;

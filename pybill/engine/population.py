@@ -148,7 +148,8 @@ class Population:
         self.local_size = None if local_size is None else _int_arg("local_size", local_size, lo=1)
         self._next_id = int(ids.max()) + 1
 
-        self._defines = dict(PYB_MAXP=maxp, PYB_TESTMAP=testmap, PYB_TANGENT=int(self.tangent),
+        uniform = int(self.tables is None or len(self.tables) == 1)
+        self._defines = dict(PYB_MAXP=maxp, PYB_TESTMAP=testmap, PYB_UNIFORM=uniform, PYB_TANGENT=int(self.tangent),
                              PYB_NOISE=int(eps > 0), PYB_HISTORY=int(self.history_len > 0))
         self._advance_knl = cl.Kernel(eng.program("walkers.cl", **self._defines), "advance")
         self._gather_knl = cl.Kernel(eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
