@@ -105,3 +105,46 @@ def test_mixed_tables_equal_single_table_launches(eng):
         assert np.array_equal(s1.k, st.k[m]) and np.array_equal(s1.p, st.p[m])
         assert np.array_equal(s1.v, st.v[m]) and np.array_equal(la1, la[m])
         assert np.all((s1.k >= 0) & (s1.k < t.perimeter))
+
+
+def test_resume_from_snapshot_is_bit_exact(eng):
+    """A population rebuilt from (k, p, v, ids, step, history) continues
+    exactly like the live one, through gathers (double-buffered)."""
+    k, p = random_phase_points(T, 64, 6)
+    rng = np.random.default_rng(1)
+    live = Population(eng, T, k, p, eps=1e-3, seed=3, history_len=6)
+    for _ in range(3):
+        live.advance(4)
+        live.gather(rng.integers(0, 64, 64))
+    st = live.to_host()
+    hk, hp = live.history()
+    again = Population(eng, T, st.k, st.p, v=st.v, ids=st.ids, eps=1e-3, seed=3, history_len=6,
+                       step=st.step, history=(hk, hp))
+    assert np.array_equal(again.to_host().v, st.v)  # unit vectors are taken as they are
+    idx = rng.integers(0, 64, 64)
+    for pop in (live, again):
+        pop.advance(5)
+        pop.gather(idx)
+        pop.advance(2)
+    a, b = live.to_host(), again.to_host()
+    assert same_state(a, b) and a.step == b.step == 19
+    for x, y in zip(live.history(), again.history()):
+        assert np.array_equal(x, y)
+
+
+def test_many_mixed_tables_at_scan_size(eng):
+    """64 squash tables x 1000 walkers in one launch (once a PoCL segfault)."""
+    tables = [squash(b, 4.0) for b in np.linspace(0.05, 0.95, 64)]
+    rng = np.random.default_rng(0)
+    ti = np.repeat(np.arange(64), 1000)
+    k = rng.uniform(0, 1, ti.size) * np.array([t.perimeter for t in tables])[ti]
+    p = rng.uniform(-1, 1, ti.size)
+    pop = Population(eng, tables, k, p, table_index=ti, eps=1e-3, seed=1)
+    la = pop.advance(10)
+    st = pop.to_host()
+    per = np.array([t.perimeter for t in tables])[ti]
+    assert np.all(np.isfinite(la)) and np.all((st.k >= 0) & (st.k < per)) and np.all(np.abs(st.p) < 1)
+    one = Population(eng, tables[17], k[ti == 17], p[ti == 17], ids=np.flatnonzero(ti == 17).astype(np.uint64),
+                     eps=1e-3, seed=1)
+    one.advance(10)
+    assert np.array_equal(one.to_host().k, st.k[ti == 17])

@@ -53,13 +53,19 @@ class Population:
     history_len, history_every: keep the last history_len phase points
     recorded at every history_every-th collision. tangent: evolve tangent
     vectors (advance() then returns the log-stretch; False: returns None).
+    step: collisions already done (default 0): the noise of the next
+    collision is keyed by this number, so a population rebuilt from a
+    snapshot (k, p, v, ids, step) continues bit for bit (resume).
+    history: optional (hk, hp), each (m, N), m <= min(history_len,
+    step // history_every): the last m recorded points to start from.
     local_size: OpenCL work-group size (default: Engine.default_local_size,
     8 on CPUs: PoCL keeps every work item's private state of a work group
     on one thread's stack, and large groups overflow it).
     """
 
     def __init__(self, engine: Engine, system, k, p, *, v=None, table_index=None, ids=None, seed=0,
-                 eps=0.0, history_len=0, history_every=1, tangent=True, local_size=None):
+                 eps=0.0, history_len=0, history_every=1, tangent=True, local_size=None, step=0,
+                 history=None):
         import pyopencl as cl
 
         if not isinstance(engine, Engine):
@@ -118,7 +124,8 @@ class Population:
             nv = np.hypot(v[:, 0], v[:, 1])
             if np.any(nv == 0):
                 raise ValueError("tangent vectors v must be nonzero")
-            v = v / nv[:, None]
+            if np.max(np.abs(nv - 1.0)) > 1e-12:  # already unit (a snapshot): keep the bits
+                v = v / nv[:, None]
         if ids is None:
             ids = np.arange(n, dtype=np.uint64)
         else:
@@ -158,8 +165,11 @@ class Population:
         dt = eng.dtype
         self._pk = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pieces.astype(dt))
         self._toff = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=toff)
-        self.step = 0
+        self.step = _int_arg("step", step)
+        self._spare = None
         self._alloc_and_fill(k, p, v, tix, ids)
+        if history is not None:
+            self._load_history(history)
 
     # ---------------------------------------------------------------- buffers
     def _padded(self, n):
@@ -205,6 +215,24 @@ class Population:
             zero = np.zeros(self.history_len * npad, dt)
             cl.enqueue_copy(q, self._buf["hk"], zero)
             cl.enqueue_copy(q, self._buf["hp"], zero)
+
+    def _load_history(self, history):
+        import pyopencl as cl
+        hk, hp = (np.atleast_2d(np.asarray(a, dtype=np.float64)) for a in history)
+        H, n = self.history_len, self.n
+        count = self.step // self.history_every
+        m = hk.shape[0]
+        if hk.shape != hp.shape or hk.shape[1] != n:
+            raise ValueError(f"history must be two arrays of shape (m, {n}), got {hk.shape} and {hp.shape}")
+        if m > min(H, count):
+            raise ValueError(f"history has {m} rows but at most min(history_len={H}, "
+                             f"step // history_every={count}) fit")
+        dt = self.engine.dtype
+        for name, a in (("hk", hk), ("hp", hp)):
+            buf = np.zeros((H, self._npad), dt)
+            rows = np.arange(count - m, count) % H
+            buf[rows, :n] = a
+            cl.enqueue_copy(self.engine.queue, self._buf[name], buf)
 
     # ------------------------------------------------------------------- API
     def advance(self, steps: int):
@@ -261,7 +289,9 @@ class Population:
         eng = self.engine
         ctx, q = eng.context, eng.queue
         src_b = cl.Buffer(ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=src)
-        old, new = self._buf, self._new_buffers(npad)
+        old = self._buf
+        # double buffering: reuse the previous generation's buffers when the size matches
+        new = self._spare if (self._spare is not None and self._spare_npad == npad) else self._new_buffers(npad)
         base = self._next_id
         self._gather_knl(q, (npad,), None, src_b, np.uint32(npad),
                                 old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
@@ -269,10 +299,9 @@ class Population:
                                 np.uint64(base), old["hk"], old["hp"], new["hk"], new["hp"],
                                 np.uint32(self.history_len), np.uint32(self._npad))
         self._buf = new
+        self._spare, self._spare_npad = old, self._npad
         self.n, self._npad = nn, npad
         self._next_id = base + nn
-        for o in old.values():
-            o.release()
 
     def to_host(self) -> PopulationState:
         """Copy the population to the host (float64 arrays; see PopulationState)."""
