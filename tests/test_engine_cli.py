@@ -40,3 +40,24 @@ def test_pyopencl_ctx_is_honoured(monkeypatch):
     monkeypatch.setenv("PYOPENCL_CTX", "99")
     with pytest.raises(EngineError, match="PYOPENCL_CTX"):
         Engine()
+
+
+def test_no_fp64_and_no_platform_errors(monkeypatch):
+    import pyopencl as cl
+
+    import pybill.engine.device as dv
+
+    monkeypatch.delenv("PYOPENCL_CTX", raising=False)
+    monkeypatch.setattr(dv, "has_fp64", lambda d: False)
+    with pytest.raises(EngineError, match="precision='single'"):
+        Engine()
+    with pytest.raises(EngineError, match="precision='single'"):
+        Engine(device=0)
+    assert Engine(precision="single").precision == "single"
+
+    def no_platform():
+        raise cl.LogicError("clGetPlatformIDs failed: PLATFORM_NOT_FOUND_KHR")
+    monkeypatch.setattr(cl, "get_platforms", no_platform)
+    with pytest.raises(EngineError, match="no OpenCL platform"):
+        Engine()
+    assert issubclass(EngineError, RuntimeError)
