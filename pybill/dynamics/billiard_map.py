@@ -177,6 +177,18 @@ def tangent_matrix(tau, kappa_new, p_new):
     return D
 
 
+def advance_tangent(table: Table, step: Step, v):
+    """Carry tangent vectors v (N, 2) in the orthogonal section over one
+    collision ``step`` with the paper's D, and renormalise them.
+
+    Returns (v_new (N, 2) of unit norm, log_growth (N,)): log |D v|.
+    """
+    D = tangent_matrix(step.tau, table.kappa[step.idx], step.p)
+    w = np.einsum("nij,nj->ni", D, v)
+    nw = np.hypot(w[:, 0], w[:, 1])
+    return w / nw[:, None], np.log(nw)
+
+
 def section_matrix(table: Table, k, p, kappa=None):
     """S (N, 2, 2) taking Birkhoff (dk, dp) to the orthogonal section (dr, dv)
     at the outgoing phase point: dr = -sin(phi) dk, dv = kappa dk + dphi,

@@ -6,7 +6,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..geometry.table import Table
-from .billiard_map import billiard_map, tangent_matrix
+from .billiard_map import advance_tangent, billiard_map
 
 
 class Orbit(NamedTuple):
@@ -52,11 +52,8 @@ def lyapunov(table: Table, k, p, n: int, v0=(1.0, 1.0)):
     length = np.zeros(k.size)
     for _ in range(n):
         st = billiard_map(table, k, p)
-        D = tangent_matrix(st.tau, table.kappa[st.idx], st.p)
-        v = np.einsum("nij,nj->ni", D, v)
-        nv = np.hypot(v[:, 0], v[:, 1])
-        logs += np.log(nv)
-        v /= nv[:, None]
+        v, g = advance_tangent(table, st, v)
+        logs += g
         length += st.tau
         k, p = st.k, st.p
     return logs / n, logs / length

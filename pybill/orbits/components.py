@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..dynamics.billiard_map import billiard_map, tangent_matrix
+from ..dynamics.billiard_map import advance_tangent, billiard_map
 from ..dynamics.orbit import random_phase_points
 from ..geometry.table import Table
 
@@ -46,11 +46,8 @@ def run_boxes(table: Table, k0, p0, n: int, nk: int = 200, npb: int = 200):
     logs = np.zeros(M)
     for _ in range(n):
         st = billiard_map(table, k, p)
-        D = tangent_matrix(st.tau, table.kappa[st.idx], st.p)
-        v = np.einsum("nij,nj->ni", D, v)
-        nv = np.hypot(v[:, 0], v[:, 1])
-        logs += np.log(nv)
-        v /= nv[:, None]
+        v, g = advance_tangent(table, st, v)
+        logs += g
         k, p = st.k, st.p
         vis[rows, box_index(table, k, p, nk, npb)] = True
     return vis, logs / n
