@@ -270,12 +270,15 @@ class Population:
         cl.enqueue_copy(q, out, b["logA"])
         return out[: self.n].astype(np.float64)
 
-    def gather(self, indices):
+    def gather(self, indices, ids=None):
         """Replace the population by old[indices], copied on the device.
 
         indices: (N_new,) integers in [0, N). Each new walker keeps its
         parent's phase point, tangent vector, table index and history, and
-        gets a fresh unique id from a running counter, in slot order."""
+        gets a fresh unique id from a running counter, in slot order --
+        or, when ``ids`` (N_new,) unique integers >= 0 is given, the id
+        ids[i] (the caller's keying, e.g. per-table counters: the noise of a
+        walker then does not depend on its slot)."""
         import pyopencl as cl
         idx = np.asarray(indices)
         if idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
@@ -283,6 +286,15 @@ class Population:
         if idx.min() < 0 or idx.max() >= self.n:
             raise ValueError(f"indices must lie in [0, {self.n}), got range [{idx.min()}, {idx.max()}]")
         nn = idx.size
+        if ids is not None:
+            ids = np.asarray(ids)
+            if ids.shape != (nn,) or not np.issubdtype(ids.dtype, np.integer):
+                raise ValueError(f"ids must be an integer array of shape ({nn},), got {ids.dtype} {ids.shape}")
+            if np.issubdtype(ids.dtype, np.signedinteger) and ids.min() < 0:
+                raise ValueError("ids must be >= 0")
+            ids = np.ascontiguousarray(ids, dtype=np.uint64)
+            if np.unique(ids).size != nn:
+                raise ValueError("ids must be unique")
         npad = self._padded(nn)
         src = np.zeros(npad, np.int64)
         src[:nn] = idx
@@ -298,10 +310,12 @@ class Population:
                                 new["k"], new["p"], new["v0"], new["v1"], new["tidx"], new["ids"],
                                 np.uint64(base), old["hk"], old["hp"], new["hk"], new["hp"],
                                 np.uint32(self.history_len), np.uint32(self._npad))
+        if ids is not None:  # (in-order queue: after the kernel's ids)
+            cl.enqueue_copy(q, new["ids"], ids)
         self._buf = new
         self._spare, self._spare_npad = old, self._npad
         self.n, self._npad = nn, npad
-        self._next_id = base + nn
+        self._next_id = max(base + nn, min(int(ids.max()) + 1, 2**63)) if ids is not None else base + nn
 
     def to_host(self) -> PopulationState:
         """Copy the population to the host (float64 arrays; see PopulationState)."""

@@ -31,6 +31,13 @@ Reproducibility: resampling uniforms of block b come from
 ``numpy.random.default_rng([seed, b, 0x1fd])``; the engine's noise is keyed by
 walker id, seed and step. A run resumed from a checkpoint (see
 ``backends.NpzBackend``) therefore repeats the uninterrupted run exactly.
+
+Per-table keys (``group_keys``, (G,) distinct 32-bit ints; see
+:mod:`pybill.lwd.keys`): then everything random a group sees -- initial
+points, walker ids (key << 32 | the group's own counter) and so the engine
+noise, resampling uniforms -- is keyed by its key, and a table's run is
+bit-identical whether it runs alone or in any batch (tested). Without
+keys, a group's randomness depends on its position in the batch.
 """
 from __future__ import annotations
 
@@ -42,6 +49,7 @@ import numpy as np
 from .. import __version__
 from ..util.progress import progress
 from .backends import MemoryBackend
+from .keys import KeyedRNG, check_keys, keyed_uniforms, walker_ids
 from .resample import METHODS, Groups, distinct_per_group, resample
 from .state import Result, State
 
@@ -98,13 +106,16 @@ class LWD:
         parameters win; the given ones must agree).
     checkpoint_every: blocks between checkpoints (0: only at the end).
     population_cls: the Population class (default ``pybill.engine.Population``).
+    group_keys: optional (G,) distinct ints in [0, 2^32): per-table keying
+        (module doc); the run of group g then depends only on (seed, key_g,
+        table g, alpha_g, n_walkers, tau, eps, method), not on the batch.
     """
 
     def __init__(self, system, alpha, n_walkers: int = 1000, tau: int = 1, eps: float = DEFAULT_EPS,
                  seed: int = 0, *, k0=None, p0=None, warmup: int | None = None,
                  history_len: int = DEFAULT_HISTORY, method: str = "systematic", engine=None,
                  backend=None, resume: bool = False, checkpoint_every: int = 0,
-                 population_cls=None, label: str = "", progress_desc: str = "LWD"):
+                 population_cls=None, label: str = "", progress_desc: str = "LWD", group_keys=None):
         systems, batched = _system_list(system)
         G = len(systems)
         a = np.asarray(alpha, dtype=np.float64)
@@ -134,6 +145,9 @@ class LWD:
         self.warmup = None if warmup is None else int(warmup)
         self.checkpoint_every = int(checkpoint_every)
         self.groups = Groups(np.full(G, self.n_walkers))
+        self.group_keys = None if group_keys is None else check_keys(group_keys, G)
+        self._id_ctr = np.full(G, self.n_walkers, dtype=np.uint64)  # next id counter per group (keyed)
+        self._ids = None  # host copy of the walker ids (keyed runs)
         self.backend = backend if backend is not None else MemoryBackend()
         self.progress_desc = progress_desc
         self._engine = engine
@@ -162,6 +176,7 @@ class LWD:
                 "warmup": -1 if self.warmup is None else self.warmup,
                 "history_len": self.history_len, "method": self.method, "n_groups": self.groups.G,
                 "table": self.label or ";".join(str(n) for n in names),
+                "keyed": self.group_keys is not None,
                 "version": __version__}
 
     def _make_engine(self):
@@ -176,6 +191,10 @@ class LWD:
             from ..engine import Population as cls  # noqa: N813
         eng = self._make_engine()
         system = self.systems if self.batched else self.systems[0]
+        if self.group_keys is not None:
+            if ids is None:
+                ids = walker_ids(self.group_keys, np.zeros(self.groups.G, np.uint64), self.n_walkers)
+            self._ids = np.asarray(ids, dtype=np.uint64).copy()
         kw = dict(v=v, ids=ids, seed=self.seed, eps=self.eps, history_len=self.history_len,
                   history_every=1)
         if self.batched:
@@ -211,13 +230,18 @@ class LWD:
             if k.shape != p.shape or k.size not in (n, N):
                 raise ValueError(f"k0, p0 must have {n} or {N} entries, got {k.size}, {p.size}")
             return np.resize(k, N), np.resize(p, N)
-        rng = np.random.default_rng([self.seed, _RNG_TAG, 1])
         k = np.empty(N)
         p = np.empty(N)
         P = np.array([_domain(s)[0] for s in self.systems])
         lo = np.array([_domain(s)[1][0] for s in self.systems])
         hi = np.array([_domain(s)[1][1] for s in self.systems])
         gid = self.groups.gid
+        if self.group_keys is not None:  # per-table: uniforms keyed by (key, stream)
+            u = keyed_uniforms(self.group_keys, (self.seed << 32) | 0xFFFFFFFF, 2 * n)
+            k[:] = (u[:, :n] * P[:, None]).ravel()
+            p[:] = (lo[:, None] + u[:, n:] * (hi - lo)[:, None]).ravel()
+            return k, p
+        rng = np.random.default_rng([self.seed, _RNG_TAG, 1])
         k[:] = rng.random(N) * P[gid]
         p[:] = lo[gid] + rng.random(N) * (hi - lo)[gid]
         return k, p
@@ -247,6 +271,10 @@ class LWD:
         if self._block != self.backend.iteration:
             raise ValueError(f"resume: checkpoint at block {self._block} but {self.backend.iteration} blocks stored")
         self._restart(snap)
+        if self.group_keys is not None:
+            if "id_counter" not in snap:
+                raise ValueError("resume: the checkpoint is not from a keyed run (no id_counter)")
+            self._id_ctr = np.asarray(snap["id_counter"], dtype=np.uint64).copy()
         self._anc = np.asarray(snap["ancestor"], dtype=np.int64)
         # re-add the stored blocks in the same order as the live run did
         for row in self.backend.get("log_mean_w")[self.warmup or 0:]:
@@ -273,12 +301,15 @@ class LWD:
             pop = self._pop  # (replaced at checkpoints)
             A = np.asarray(pop.advance(self.tau), dtype=np.float64)
             t1 = time.perf_counter()
-            rng = np.random.default_rng([self.seed, self._block, _RNG_TAG])
+            if self.group_keys is None:
+                rng = np.random.default_rng([self.seed, self._block, _RNG_TAG])
+            else:
+                rng = KeyedRNG(self.group_keys, (self.seed << 32) | self._block, self.groups.sizes)
             r = resample(alpha_w * A, self.groups, rng, self.method)
             t2 = time.perf_counter()
             if not (r.identity or np.array_equal(r.indices, self._arange)):
                 # (no copy when nobody was cloned: walkers keep their ids/noise)
-                pop.gather(r.indices)
+                pop.gather(r.indices, **({} if self.group_keys is None else {"ids": self._keyed_ids(r.indices)}))
                 self._anc = self._anc[r.indices]
                 if self._perm is not None:
                     self._perm = self._perm[r.indices]
@@ -297,6 +328,26 @@ class LWD:
             T["other"] += time.perf_counter() - t3
             yield State(self._block, self._block * self.tau, r.log_mean_w, r.ess,
                         self.Lambda(), warm)
+
+    def _keyed_ids(self, indices):
+        """New ids after resampling to ``indices``: a group resampled to the
+        identity keeps its ids; every other group g gets key_g << 32 |
+        (counter_g + j), j its slot in the group, and counter_g += n_g."""
+        g = self.groups
+        moved = indices != self._arange
+        if g.uniform:
+            changed = moved.reshape(g.G, -1).any(axis=1)
+        else:
+            changed = np.logical_or.reduceat(moved, g.starts)
+        gid = g.gid
+        j = (self._arange - g.starts[gid]).astype(np.uint64)
+        fresh = (self.group_keys[gid] << np.uint64(32)) | (self._id_ctr[gid] + j)
+        if np.any(self._id_ctr + g.sizes.astype(np.uint64) > np.uint64(1 << 32)):
+            raise ValueError("walker id counter of a group exceeds 2**32 (too many generations)")
+        ids = np.where(changed[gid], fresh, self._ids[indices])
+        self._id_ctr = self._id_ctr + np.where(changed, g.sizes, 0).astype(np.uint64)
+        self._ids = ids
+        return ids
 
     def Lambda(self) -> np.ndarray:
         """(G,) current estimate of Lambda(alpha) per collision (nan if no
@@ -341,7 +392,8 @@ class LWD:
         return {"k": np.asarray(st.k), "p": np.asarray(st.p), "v": np.asarray(st.v),
                 "ids": np.asarray(st.ids), "table_index": np.asarray(self.groups.gid, dtype=np.int32),
                 "step": np.int64(st.step), "block": np.int64(self._block),
-                "history_k": hk, "history_p": hp, "ancestor": self._anc.copy()}
+                "history_k": hk, "history_p": hp, "ancestor": self._anc.copy(),
+                **({} if self.group_keys is None else {"id_counter": self._id_ctr.copy()})}
 
     def ancestors(self) -> np.ndarray:
         """(G,) number of distinct initial walkers with surviving descendants."""

@@ -8,21 +8,22 @@ with the final walkers ``k``, ``p`` (n_walkers,) and ``info`` (Lambda,
 ess_min, ancestors), plus the batch's timing dict (seconds: advance =
 kernels, cloning = resampling + copies).
 
-Reproducibility: in the OpenCL path the noise of a walker is keyed by its
-id (its position in the batch) and the batch seed, so a table's walkers
-depend on the batch it belongs to; the scan therefore fixes the batches from
-the grid alone (:func:`pybill.scans.runner.make_batches`) and derives the
-batch seed from the scan seed and the batch's first table. In the numpy path
-each table is keyed by (seed, table) alone.
+Reproducibility: per table. In the OpenCL path each table's initial points,
+walker ids (key << 32 | the table's own counter, hence its engine noise) and
+resampling uniforms are keyed by ``table_key(b, c, seed)``
+(:mod:`pybill.lwd.keys`), so a table's walkers -- and its verdict -- do not
+depend on the batch it is in or on the batch size (tested bit for bit). In
+the numpy path each table is keyed by (seed, table) alone.
 """
 from __future__ import annotations
 
 import hashlib
+import threading
 import time
 
 import numpy as np
 
-__all__ = ["resolve_backend", "run_lwd", "batch_seed", "local_devices"]
+__all__ = ["resolve_backend", "run_lwd", "batch_seed", "table_keys", "local_devices"]
 
 BACKENDS = ("auto", "numpy", "opencl")
 
@@ -61,9 +62,42 @@ def local_devices(backend: str):
 
 
 def batch_seed(seed: int, tables) -> int:
-    """Seed of a batch: a stable 62-bit hash of the scan seed and the batch's tables."""
+    """(Before per-table keys) seed of a batch: a stable 62-bit hash of the
+    scan seed and the batch's tables. Kept for reading old evidence."""
     h = hashlib.sha256(repr((int(seed), [t.name for t in tables])).encode()).digest()
     return int.from_bytes(h[:8], "little") >> 2
+
+
+def table_keys(tables, seed: int):
+    """(G,) per-table keys ``table_key(b, c, seed)`` of squash tables
+    (other tables: keyed by their name)."""
+    from ..lwd.keys import table_key
+    out = []
+    for t in tables:
+        b, c = t.params.get("b"), t.params.get("c")
+        if b is None or c is None:
+            h = hashlib.sha256(repr((t.name, int(seed))).encode()).digest()
+            out.append(int.from_bytes(h[:4], "little"))
+        else:
+            out.append(table_key(b, c, seed))
+    return out
+
+
+_ENGINES: dict = {}
+_ENG_LOCK = threading.Lock()
+
+
+def engine_for(device):
+    """The Engine of ``device`` for this thread, created once (a context and
+    its built programs are reused by every batch; the local executor runs
+    one thread per device)."""
+    from ..engine import Engine
+    key = (repr(device), threading.get_ident())
+    with _ENG_LOCK:
+        eng = _ENGINES.get(key)
+        if eng is None:
+            eng = _ENGINES[key] = Engine(device=device, precision="double")
+    return eng
 
 
 def run_lwd(tables, detect, seed: int, backend: str = "numpy", device=None):
@@ -79,13 +113,13 @@ def run_lwd(tables, detect, seed: int, backend: str = "numpy", device=None):
             out.append(dict(k=r["k"], p=r["p"], info=dict(Lambda=r["Lambda"], ess_min=r["ess_min"],
                                                           ancestors=r["ancestors"], source="numpy-bridge")))
         return out, timing
-    from ..engine import Engine
     from ..lwd.driver import LWD
-    eng = Engine(device=device, precision="double")
+    eng = engine_for(device)
     if detect.collisions % detect.clone_every:
         raise ValueError(f"collisions ({detect.collisions}) must be a multiple of clone_every ({detect.clone_every})")
     lwd = LWD(list(tables), detect.alpha, n_walkers=detect.walkers, tau=detect.clone_every, eps=detect.eps,
-              seed=batch_seed(seed, tables), history_len=0, engine=eng, progress_desc="LWD")
+              seed=int(seed), history_len=0, engine=eng, progress_desc="LWD",
+              group_keys=table_keys(tables, seed))
     t0 = time.perf_counter()
     res = lwd.run(detect.collisions // detect.clone_every, progress_bar=False)
     T = lwd.timing

@@ -8,12 +8,13 @@ transaction (every row atomic; a killed scan loses at most the batches in
 flight).
 
 Batches. The sorted grid is cut into consecutive batches of ``batch``
-tables (one device launch each). The partition depends on the grid and
-``batch`` only -- never on what is already done or on the executor -- so a
-resumed scan, a local scan and a Dask scan run exactly the same batches with
-the same seeds and get the same verdicts. A batch is skipped when all its
-tables are stored; a partially stored batch (possible only when the grid
-changed) is rerun whole and only its missing rows are inserted.
+tables (one device launch each). Every table's randomness is keyed by the
+table itself (:func:`pybill.scans.lwd_source.table_keys`), so its verdict
+does not depend on the batch it is in or on ``batch``: a resumed scan may
+use another ``--batch`` (the batch size is not part of the store's
+settings; each row's evidence records its batch). A batch is skipped when
+all its tables are stored; a partially stored batch is rerun whole and only
+its missing rows are inserted.
 
 Executors.
 
@@ -50,12 +51,21 @@ def make_batches(pairs, batch: int):
     return [srt[i:i + batch] for i in range(0, len(srt), batch)]
 
 
+#: how a table's randomness is keyed (stored: stores of the older
+#: batch-keyed scans are refused rather than mixed in)
+KEYING = "per-table"
+
+
 def scan_settings(detect: DetectSettings, seed: int, batch: int, backend: str) -> dict:
-    """The settings dict stored in (and checked against) the results store."""
+    """The settings dict stored in (and checked against) the results store.
+    ``batch`` is accepted for the call signature but not stored: verdicts do
+    not depend on it (per-table keying)."""
     if int(seed) != seed or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if int(batch) < 1:
+        raise ValueError(f"batch must be >= 1 tables, got {batch}")
     d = {f"detect.{k}": v for k, v in asdict(detect).items()}
-    d.update(seed=int(seed), batch=int(batch), backend=backend)
+    d.update(seed=int(seed), backend=backend, keying=KEYING)
     return d
 
 
