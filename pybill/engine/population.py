@@ -276,7 +276,8 @@ class Population:
         indices: (N_new,) integers in [0, N). Each new walker keeps its
         parent's phase point, tangent vector, table index and history, and
         gets a fresh unique id from a running counter, in slot order --
-        or, when ``ids`` (N_new,) unique integers >= 0 is given, the id
+        or, when ``ids`` (N_new,) unique integers >= 0 is given (uniqueness is
+        not checked: O(N log N) per generation), the id
         ids[i] (the caller's keying, e.g. per-table counters: the noise of a
         walker then does not depend on its slot)."""
         import pyopencl as cl
@@ -292,9 +293,7 @@ class Population:
                 raise ValueError(f"ids must be an integer array of shape ({nn},), got {ids.dtype} {ids.shape}")
             if np.issubdtype(ids.dtype, np.signedinteger) and ids.min() < 0:
                 raise ValueError("ids must be >= 0")
-            ids = np.ascontiguousarray(ids, dtype=np.uint64)
-            if np.unique(ids).size != nn:
-                raise ValueError("ids must be unique")
+            ids = np.ascontiguousarray(ids, dtype=np.uint64)  # (uniqueness: the caller's; not checked)
         npad = self._padded(nn)
         src = np.zeros(npad, np.int64)
         src[:nn] = idx

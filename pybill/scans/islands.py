@@ -36,6 +36,17 @@ collisions, alpha = -1):
 
 Every verdict is a JSON-ready dict: b, c, island, period, code, trace,
 location (list of [k, p]), and ``evidence`` (everything above).
+
+Batches (:func:`analyse_batch`): the noiseless orbits of steps 3, 4 and 6
+(near-returns, area orbits, digit orbits) of many tables are computed by an
+*orbit provider* ``orbits(tables, tix, k, p, n) -> (K, P)``, each (n + 1, M)
+(start point first) -- the numpy reference map by default
+(:func:`reference_orbits`), or one eps = 0 engine launch per batch
+(:func:`pybill.scans.engine_orbits.engine_orbits`): two launches per batch
+(near-returns + digits; area orbits of the island tables). The analysis of
+the orbits is vectorised numpy; only Newton (grouped by period: one
+vectorised call per (table, period)) and the minimal period use the
+reference map, on the few cluster-centre starts.
 """
 from __future__ import annotations
 
@@ -51,7 +62,8 @@ from ..geometry.squash import c0 as c0_of
 from .cluster import cluster_walkers
 from .regularity import DIGITS_REGULAR, birkhoff_digits
 
-__all__ = ["DetectSettings", "analyse_walkers", "island_area", "diametrical_fraction"]
+__all__ = ["DetectSettings", "analyse_walkers", "analyse_batch", "reference_orbits", "island_area",
+           "diametrical_fraction"]
 
 
 @dataclass(frozen=True)
@@ -61,7 +73,7 @@ class DetectSettings:
     collisions: int = 2000
     alpha: float = -1.0
     eps: float = 1e-3          # LWD noise: std eps*P on k, eps on p, per collision
-    clone_every: int = 1       # collisions between resamplings
+    clone_every: int = 10      # collisions between resamplings (tau; docs/scans.md)
     cells: int = 64            # clustering grid per axis
     min_cluster: int = 5       # smallest cluster kept (walkers)
     max_clusters: int = 6
@@ -69,6 +81,7 @@ class DetectSettings:
     n_candidates: int = 3      # periods tried per cluster
     n_starts: int = 3          # Newton starts per (cluster, period)
     max_jump: float = 0.05     # max unit-square distance start -> refined orbit
+    newton_iter: int = 12      # Newton steps (quadratic convergence: a start near an orbit needs < 8)
     digit_walkers: int = 16
     digit_N: int = 500
     area_orbits: int = 12
@@ -78,7 +91,7 @@ class DetectSettings:
     def __post_init__(self):
         if not self.alpha < 0:
             raise ValueError(f"island detection needs alpha < 0, got alpha={self.alpha}")
-        for name in ("walkers", "collisions", "clone_every", "max_period", "cells", "digit_N", "area_N"):
+        for name in ("walkers", "collisions", "clone_every", "max_period", "cells", "digit_N", "area_N", "newton_iter"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.walkers < 2:
@@ -96,21 +109,37 @@ def _unit_dist(table, k1, p1, k0, p0):
     return np.hypot(dk / P, (np.asarray(p1) - p0) / 2.0)
 
 
-def _near_returns(table, k, p, nmax):
-    """d_n (n = 1..nmax) of the noiseless orbits from (k, p) arrays (M,) -> (nmax, M)."""
-    orb = iterate(table, k, p, nmax)
-    return _unit_dist(table, orb.k[1:], orb.p[1:], orb.k[0], orb.p[0])
+class _Orbit:
+    """Minimal stand-in for dynamics.Orbit (k, p: (n + 1, M))."""
+    def __init__(self, k, p):
+        self.k, self.p = k, p
 
 
-def _minimal_period(table, k, p, n, tol=1e-9):
+def reference_orbits(tables, tix, k, p, n):
+    """Orbit provider with the numpy reference map: noiseless orbits of n
+    collisions from (k, p) (M,), walker j on tables[tix[j]]. Returns (K, P),
+    each (n + 1, M), row 0 the start."""
+    tix = np.asarray(tix, np.int64)
+    k = np.asarray(k, float); p = np.asarray(p, float)
+    K = np.empty((n + 1, k.size)); Pp = np.empty((n + 1, k.size))
+    for t in np.unique(tix):
+        sel = np.flatnonzero(tix == t)
+        orb = iterate(tables[t], k[sel], p[sel], n)
+        K[:, sel], Pp[:, sel] = orb.k, orb.p
+    return K, Pp
+
+
+def _minimal_periods(table, k, p, n, tol=1e-9):
+    """Minimal periods (M,) of period-n points (k, p) (M,)."""
     from ..orbits.periodic import wrap
-    orb = iterate(table, [k], [p], n)
-    for q in range(1, n + 1):
+    orb = iterate(table, k, p, n)
+    out = np.full(k.size, n, np.int64)
+    for q in range(n, 0, -1):  # smallest divisor wins (written last)
         if n % q == 0:
-            dk = abs(float(wrap(orb.k[q, 0] - k, table.perimeter)))
-            if dk < tol and abs(orb.p[q, 0] - p) < tol:
-                return q
-    return n
+            dk = np.abs(wrap(orb.k[q] - k, table.perimeter))
+            ok = (dk < tol) & (np.abs(orb.p[q] - p) < tol)
+            out[ok] = q
+    return out
 
 
 def diametrical_fraction(table, k, p, p_tol=0.05):
@@ -126,111 +155,202 @@ def diametrical_fraction(table, k, p, p_tol=0.05):
     return float(np.mean(on))
 
 
-def island_area(table, orbit, settings: DetectSettings):
-    """Area estimate of the island around an elliptic ``orbit`` (see module doc).
-
-    Returns dict(area (dk dp units), fraction (of 2P), r_regular (in p),
-    digits (list per radius), cell)."""
+def _area_starts(orbit, settings):
     n = settings.area_orbits
     k0, p0 = float(orbit.points[0, 0]), float(orbit.points[0, 1])
     r = settings.area_rmax * np.arange(1, n + 1) / n
     # go towards the side of p0 with more room
     sgn = -1.0 if p0 > 0 else 1.0
     pp = np.clip(p0 + sgn * r, -1 + 1e-12, 1 - 1e-12)
-    kk = np.full(n, k0)
+    return np.full(n, k0), pp, r
+
+
+def _area_from_orbits(table, orbit, settings, K, Pp):
+    """Area estimate from the area orbits K, Pp ((>= 2 area_N), area_orbits)."""
+    kk, pp, r = _area_starts(orbit, settings)
+    p0 = float(orbit.points[0, 1])
     N = settings.area_N
-    orb = iterate(table, kk, pp, 2 * N)
-    dig = birkhoff_digits(table, kk, pp, N, orbit=orb)
+    dig = birkhoff_digits(table, kk, pp, N, orbit=_Orbit(K, Pp))
+    n = settings.area_orbits
     reg = dig >= DIGITS_REGULAR
     m = int(np.argmin(reg)) if not np.all(reg) else n  # regular up to the first chaotic
     if m == 0:
-        r_reg = 0.0
-        area, cell = 0.0, None
+        r_reg, area, cell = 0.0, 0.0, None
     else:
         r_reg = float(abs(pp[m - 1] - p0))
         P = table.perimeter
         # cell in Birkhoff units: r_reg / 8 in both k and p (at least 1e-4)
         cell = max(r_reg / 8.0, 1e-4)
-        K = np.mod(orb.k[:, :m], P).ravel(); Pp = orb.p[:, :m].ravel()
-        ik = np.floor(K / cell).astype(np.int64); ip = np.floor((Pp + 1) / cell).astype(np.int64)
-        nk = int(math.ceil(P / cell)) + 1
+        KK = np.mod(K[: 2 * N + 1, :m], P).ravel(); PP = Pp[: 2 * N + 1, :m].ravel()
+        ik = np.floor(KK / cell).astype(np.int64); ip = np.floor((PP + 1) / cell).astype(np.int64)
         boxes = np.unique(ik * (int(2 / cell) + 2) + ip).size
         area = boxes * cell * cell
-        del nk
     return dict(area=float(area), fraction=float(area / (2 * table.perimeter)), r_regular=r_reg,
                 digits=[round(float(d), 2) for d in dig], cell=cell, radii=[float(x) for x in r])
 
 
-def analyse_walkers(table, k, p, settings: DetectSettings = DetectSettings(), lwd_info=None):
-    """Verdict for one table from its final LWD walkers (k, p) (N,).
+def island_area(table, orbit, settings: DetectSettings, orbits=None):
+    """Area estimate of the island around an elliptic ``orbit`` (see module doc).
 
-    lwd_info: optional dict of LWD diagnostics (Lambda, ess_min, ...) copied
-    into the evidence. Returns the verdict dict (see module doc).
-    """
+    orbits: orbit provider (default: the reference map). Returns dict(area
+    (dk dp units), fraction (of 2P), r_regular (in p), digits (list per
+    radius), cell, radii)."""
+    kk, pp, _ = _area_starts(orbit, settings)
+    K, Pp = (orbits or reference_orbits)([table], np.zeros(kk.size, np.int64), kk, pp, 2 * settings.area_N)
+    return _area_from_orbits(table, orbit, settings, K, Pp)
+
+
+def _prepare(table, k, p, s):
+    """Clusters, Newton starts and digit walkers of one table."""
+    k = np.mod(np.asarray(k, float), table.perimeter)
+    p = np.asarray(p, float)
+    clusters = cluster_walkers(k, p, table.perimeter, s.cells, s.min_cluster, s.max_clusters)
+    starts = []
+    for cl in clusters:
+        mem = cl.members
+        d_c = _unit_dist(table, k[mem], p[mem], *cl.centre)
+        starts.append(mem[np.argsort(d_c, kind="stable")][: max(1, s.n_starts)])
+    m = min(s.digit_walkers, k.size)
+    sel = np.linspace(0, k.size - 1, m).astype(np.int64) if m else np.zeros(0, np.int64)
+    return dict(k=k, p=p, clusters=clusters, starts=starts, digit_sel=sel)
+
+
+def _refine(table, P, s, dn_list):
+    """Newton candidates and orbits of one table (P: _prepare's dict;
+    dn_list: near-returns (max_period,) of each cluster's centre)."""
     from ..orbits.newton import newton
     from ..orbits.periodic import make_orbit, orbit_distance
 
-    t0 = time.perf_counter()
-    b, c = table.params.get("b"), table.params.get("c")
-    k = np.mod(np.asarray(k, float), table.perimeter)
-    p = np.asarray(p, float)
+    k, p, clusters, starts = P["k"], P["p"], P["clusters"], P["starts"]
+    plan = []  # (cluster, period, start indices)
+    for ci, st in enumerate(starts):
+        dn = dn_list[ci]
+        for n in (np.argsort(dn, kind="stable")[: s.n_candidates] + 1).tolist():
+            plan.append((ci, int(n), st))
+    # one vectorised Newton call per period (every point is refined independently)
+    res = {}
+    for n in sorted({n for _, n, _ in plan}):
+        rows = [(ci, st) for ci, nn, st in plan if nn == n]
+        sk = np.concatenate([k[st] for _, st in rows]); sp = np.concatenate([p[st] for _, st in rows])
+        r = newton(table, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), n, max_iter=s.newton_iter)
+        jump = _unit_dist(table, r.k, r.p, sk, sp)
+        ok = r.converged & (jump <= s.max_jump)
+        q = np.full(sk.size, n, np.int64)
+        if np.any(ok):
+            q[ok] = _minimal_periods(table, r.k[ok], r.p[ok], n)
+        off = 0
+        for ci, st in rows:
+            sl = slice(off, off + st.size)
+            res[(ci, n)] = (r.k[sl], r.p[sl], ok[sl], q[sl], jump[sl])
+            off += st.size
+    ev_c, ev_o, found = [], [], []
+    for ci, n, st in plan:
+        rk, rp, ok, q, jump = res[(ci, n)]
+        cand = dict(cluster=ci, period=n, near_return=float(dn_list[ci][n - 1]), converged=0, orbit=None)
+        for j in np.flatnonzero(ok):
+            orb = make_orbit(table, float(rk[j]), float(rp[j]), int(q[j]))
+            cand["converged"] += 1
+            same = [i for i, (o, _) in enumerate(found) if orbit_distance(table, orb, o) < 1e-7]
+            if same:
+                cand["orbit"] = same[0]
+                continue
+            found.append((orb, ci))
+            cand["orbit"] = len(found) - 1
+            ev_o.append(dict(orb.to_json(), cluster=ci, jump=float(jump[j])))
+        ev_c.append(cand)
+    return ev_c, ev_o, found
+
+
+def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), lwd_infos=None, orbits=None):
+    """Verdicts for several tables from their final LWD walkers.
+
+    tables: list of G Tables; walkers: list of G (k, p) pairs ((N_g,) each);
+    lwd_infos: optional list of G dicts of LWD diagnostics; orbits: orbit
+    provider (module doc; default the numpy reference map). Returns the list
+    of G verdict dicts (module doc). A table's verdict does not depend on
+    the other tables of the batch.
+    """
     s = settings
-    clusters = cluster_walkers(k, p, table.perimeter, s.cells, s.min_cluster, s.max_clusters)
-    ev = dict(lwd=dict(lwd_info or {}), clusters=[], candidates=[], orbits=[])
-    found = []
-    for ci, cl in enumerate(clusters):
-        ev["clusters"].append(dict(size=cl.size, centre=list(cl.centre), extent=list(cl.extent)))
-        # starts: the centre and the walkers nearest to it
-        mem = cl.members
-        d_c = _unit_dist(table, k[mem], p[mem], *cl.centre)
-        order = mem[np.argsort(d_c, kind="stable")]
-        starts = order[: max(1, s.n_starts)]
-        dn = _near_returns(table, k[starts[:1]], p[starts[:1]], s.max_period)[:, 0]
-        periods = (np.argsort(dn, kind="stable")[: s.n_candidates] + 1).tolist()
-        for n in periods:
-            sk, sp = k[starts], p[starts]
-            res = newton(table, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), n)
-            cand = dict(cluster=ci, period=int(n), near_return=float(dn[n - 1]), converged=0, orbit=None)
-            for j in np.flatnonzero(res.converged):
-                jump = float(_unit_dist(table, res.k[j], res.p[j], sk[j], sp[j]))
-                if jump > s.max_jump:
-                    continue
-                q = _minimal_period(table, res.k[j], res.p[j], n)
-                orb = make_orbit(table, float(res.k[j]), float(res.p[j]), q)
-                cand["converged"] += 1
-                if any(orbit_distance(table, orb, o) < 1e-7 for o, _ in found):
-                    cand["orbit"] = next(i for i, (o, _) in enumerate(found)
-                                         if orbit_distance(table, orb, o) < 1e-7)
-                    continue
-                found.append((orb, ci))
-                cand["orbit"] = len(found) - 1
-                ev["orbits"].append(dict(orb.to_json(), cluster=ci, jump=jump))
-            ev["candidates"].append(cand)
-    elliptic = [(o, ci) for o, ci in found if o.kind == "elliptic"]
-    # independent evidence: regularity of the walkers' noiseless orbits
-    m = min(s.digit_walkers, k.size)
-    sel = np.linspace(0, k.size - 1, m).astype(np.int64) if m else np.zeros(0, np.int64)
-    dig = birkhoff_digits(table, k[sel], np.clip(p[sel], -1 + 1e-12, 1 - 1e-12), s.digit_N) if m else np.zeros(0)
-    ev["digits"] = dict(N=s.digit_N, median=float(np.median(dig)) if m else None,
-                        regular_fraction=float(np.mean(dig >= DIGITS_REGULAR)) if m else None,
-                        values=[round(float(x), 2) for x in dig])
-    cc0 = c0_of(b) if b is not None and 0 <= b <= 1 else math.nan
-    ev["c0"] = cc0
-    ev["c_above_c0"] = bool(c is not None and c > cc0)
-    ev["diametrical_fraction"] = diametrical_fraction(table, k, p)
-    out = dict(b=b, c=c, island=False, period=None, code=None, trace=None, location=None)
-    if elliptic:
-        orb, ci = elliptic[0]  # from the largest cluster that has one
-        ev["island"] = dict(orbit=orb.to_json(), cluster=ci, area=island_area(table, orb, s))
-        ev["verdict"] = (f"island: elliptic period-{orb.period} orbit {orb.code}, trace {orb.trace:.6g}, "
-                         f"found from cluster {ci} ({clusters[ci].size} walkers)")
-        out.update(island=True, period=int(orb.period), code=orb.code, trace=float(orb.trace),
-                   location=[[float(a), float(bb)] for a, bb in orb.points])
-    else:
-        fam = ev["diametrical_fraction"]
-        ev["verdict"] = ("no island found; " + (
-            f"c > c0(b) = {cc0:.4g}: {100 * fam:.0f}% of the walkers sit on the parabolic diametrical family"
-            if ev["c_above_c0"] else f"c <= c0(b) = {cc0:.4g}: no diametrical family"))
-    ev["analysis_seconds"] = time.perf_counter() - t0
-    out["evidence"] = ev
+    G = len(tables)
+    orbits = orbits or reference_orbits
+    lwd_infos = lwd_infos or [None] * G
+    t0 = time.perf_counter()
+    preps = [_prepare(t, k, p, s) for t, (k, p) in zip(tables, walkers)]
+    # launch 1: every cluster centre (near-returns) and every digit walker
+    tix, ks, ps, slots = [], [], [], []
+    for g, P in enumerate(preps):
+        cen = np.array([st[0] for st in P["starts"]], np.int64)
+        idx = np.concatenate([cen, P["digit_sel"]])
+        slots.append((len(ks) and sum(x.size for x in ks), cen.size, P["digit_sel"].size))
+        ks.append(P["k"][idx]); ps.append(np.clip(P["p"][idx], -1 + 1e-12, 1 - 1e-12))
+        tix.append(np.full(idx.size, g, np.int64))
+    n1 = max(s.max_period, 2 * s.digit_N)
+    K1, P1 = orbits(tables, np.concatenate(tix), np.concatenate(ks), np.concatenate(ps), n1)
+    t_orb = time.perf_counter() - t0
+    out, area_jobs = [], []
+    for g, (table, P) in enumerate(zip(tables, preps)):
+        tg = time.perf_counter()
+        o, nc, nd = slots[g]
+        c_sl, d_sl = slice(o, o + nc), slice(o + nc, o + nc + nd)
+        # the centres' near-returns: the centre's p is not clipped for d_n
+        kc, pc = P["k"][[st[0] for st in P["starts"]]], P["p"][[st[0] for st in P["starts"]]]
+        dn = _unit_dist(table, K1[1:s.max_period + 1, c_sl], P1[1:s.max_period + 1, c_sl], kc, pc)
+        ev_c, ev_o, found = _refine(table, P, s, [dn[:, i] for i in range(nc)])
+        dig = birkhoff_digits(table, None, None, s.digit_N, orbit=_Orbit(K1[:, d_sl], P1[:, d_sl])) if nd \
+            else np.zeros(0)
+        ev = dict(lwd=dict(lwd_infos[g] or {}),
+                  clusters=[dict(size=cl.size, centre=list(cl.centre), extent=list(cl.extent))
+                            for cl in P["clusters"]],
+                  candidates=ev_c, orbits=ev_o)
+        ev["digits"] = dict(N=s.digit_N, median=float(np.median(dig)) if nd else None,
+                            regular_fraction=float(np.mean(dig >= DIGITS_REGULAR)) if nd else None,
+                            values=[round(float(x), 2) for x in dig])
+        b, c = table.params.get("b"), table.params.get("c")
+        cc0 = c0_of(b) if b is not None and 0 <= b <= 1 else math.nan
+        ev["c0"] = cc0
+        ev["c_above_c0"] = bool(c is not None and c > cc0)
+        ev["diametrical_fraction"] = diametrical_fraction(table, P["k"], P["p"])
+        res = dict(b=b, c=c, island=False, period=None, code=None, trace=None, location=None)
+        elliptic = [(o_, ci) for o_, ci in found if o_.kind == "elliptic"]
+        if elliptic:
+            orb, ci = elliptic[0]  # from the largest cluster that has one
+            ev["island"] = dict(orbit=orb.to_json(), cluster=ci, area=None)
+            ev["verdict"] = (f"island: elliptic period-{orb.period} orbit {orb.code}, trace {orb.trace:.6g}, "
+                             f"found from cluster {ci} ({P['clusters'][ci].size} walkers)")
+            res.update(island=True, period=int(orb.period), code=orb.code, trace=float(orb.trace),
+                       location=[[float(a), float(bb)] for a, bb in orb.points])
+            area_jobs.append((g, orb))
+        else:
+            fam = ev["diametrical_fraction"]
+            ev["verdict"] = ("no island found; " + (
+                f"c > c0(b) = {cc0:.4g}: {100 * fam:.0f}% of the walkers sit on the parabolic diametrical family"
+                if ev["c_above_c0"] else f"c <= c0(b) = {cc0:.4g}: no diametrical family"))
+        res["evidence"] = ev
+        ev["analysis_seconds"] = time.perf_counter() - tg + t_orb / G
+        out.append(res)
+    if area_jobs:  # launch 2: the area orbits of the island tables
+        ta = time.perf_counter()
+        st = [_area_starts(orb, s) for _, orb in area_jobs]
+        tix = np.concatenate([np.full(a[0].size, g, np.int64) for (g, _), a in zip(area_jobs, st)])
+        K2, P2 = orbits(tables, tix, np.concatenate([a[0] for a in st]), np.concatenate([a[1] for a in st]),
+                        2 * s.area_N)
+        o = 0
+        for (g, orb), a in zip(area_jobs, st):
+            m = a[0].size
+            out[g]["evidence"]["island"]["area"] = _area_from_orbits(tables[g], orb, s, K2[:, o:o + m],
+                                                                     P2[:, o:o + m])
+            o += m
+        dt = (time.perf_counter() - ta) / len(area_jobs)
+        for g, _ in area_jobs:
+            out[g]["evidence"]["analysis_seconds"] += dt
     return out
+
+
+def analyse_walkers(table, k, p, settings: DetectSettings = DetectSettings(), lwd_info=None, orbits=None):
+    """Verdict for one table from its final LWD walkers (k, p) (N,).
+
+    lwd_info: optional dict of LWD diagnostics (Lambda, ess_min, ...) copied
+    into the evidence; orbits: orbit provider (default the numpy reference
+    map). Returns the verdict dict (see module doc).
+    """
+    return analyse_batch([table], [(k, p)], settings, [lwd_info], orbits)[0]

@@ -36,7 +36,7 @@ from dataclasses import asdict
 
 from ..geometry.squash import squash
 from ..util.progress import progress
-from .islands import DetectSettings, analyse_walkers
+from .islands import DetectSettings, analyse_batch
 from .lwd_source import local_devices, resolve_backend, run_lwd
 from .store import open_store
 
@@ -75,9 +75,13 @@ def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=Non
     tables = [squash(b, c) for b, c in pairs]
     walkers, timing = run_lwd(tables, detect, seed, backend, device)
     t1 = time.perf_counter()
-    out = []
-    for t, w in zip(tables, walkers):
-        out.append(analyse_walkers(t, w["k"], w["p"], detect, lwd_info=w["info"]))
+    orbits = None
+    if backend == "opencl":  # the analysis orbits: eps = 0 launches on the same device
+        from .engine_orbits import engine_orbits
+        from .lwd_source import engine_for
+        orbits = engine_orbits(engine_for(device))
+    out = analyse_batch(tables, [(w["k"], w["p"]) for w in walkers], detect,
+                        [w["info"] for w in walkers], orbits)
     t2 = time.perf_counter()
     timing = dict(timing, lwd=t1 - t0, refine=t2 - t1, tables=len(tables))
     for v in out:
