@@ -1,6 +1,12 @@
 """Shared runner of the LWD figure scripts (scripts/fig_lwd_*.py): run LWD
 for each panel and draw the walkers' last 100 collisions (dark red) over the
-phase portrait (light blue), panels side by side."""
+phase portrait (light blue), k horizontal, cos(phi) vertical, joints marked,
+arcs labelled b r t l; panels side by side.
+
+Every script takes --out FILE.png (the .npz with Lambda, ESS, ancestors and
+the walkers' histories of every panel is written next to it) and --quick
+(300 walkers x 1000 collisions, for a smoke pass); --walkers/--steps override.
+"""
 from __future__ import annotations
 
 import argparse
@@ -9,19 +15,29 @@ import time
 
 import numpy as np
 
+QUICK = dict(walkers=300, steps=1000)
 
-def main(name, panels, walkers=1000, steps=10000, doc=""):
-    """panels: list of (table, alpha, subtitle). Writes <outdir>/<name>.png and
-    <outdir>/<name>.npz (Lambda, ESS, ancestors, history of every panel)."""
+
+def main(name, panels, walkers=1000, steps=10000, doc="", argv=None, paper=None):
+    """panels: list of (table, alpha, subtitle). Writes --out (default
+    figures/<name>.png) and the .npz next to it. ``paper``: (walkers, steps)
+    of the paper's figure, so the title says when fewer were used."""
     ap = argparse.ArgumentParser(description=doc)
-    ap.add_argument("--walkers", type=int, default=walkers)
-    ap.add_argument("--steps", type=int, default=steps)
+    ap.add_argument("--out", default=os.path.join("figures", f"{name}.png"))
+    ap.add_argument("--quick", action="store_true",
+                    help=f"{QUICK['walkers']} walkers x {QUICK['steps']} collisions")
+    ap.add_argument("--walkers", type=int, default=None, help=f"walkers (default {walkers})")
+    ap.add_argument("--steps", type=int, default=None, help=f"collisions (default {steps})")
     ap.add_argument("--tau", type=int, default=1)
     ap.add_argument("--eps", type=float, default=None)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--outdir", default=os.path.join(os.path.dirname(__file__), "..", "docs", "lwd"))
     ap.add_argument("--device", default=None)
-    a = ap.parse_args()
+    ap.add_argument("--dpi", type=int, default=100)
+    a = ap.parse_args(argv)
+    n_w = a.walkers or (QUICK["walkers"] if a.quick else walkers)
+    n_s = a.steps or (QUICK["steps"] if a.quick else steps)
+    if n_w < 1 or n_s < a.tau or a.tau < 1:
+        raise SystemExit(f"bad sizes: walkers={n_w}, steps={n_s}, tau={a.tau}")
     from matplotlib.figure import Figure
 
     from pybill.engine import Engine
@@ -30,26 +46,31 @@ def main(name, panels, walkers=1000, steps=10000, doc=""):
     from pybill.util.atomic import atomic_path, save_npz_atomic
     eng = Engine(device=a.device, precision="double")
     eps = DEFAULT_EPS if a.eps is None else a.eps
-    fig = Figure(figsize=(7.5 * len(panels), 4.8), constrained_layout=True)
+    fig = Figure(figsize=(6.4 * len(panels), 4.4), constrained_layout=True)
     out = {}
     for i, (table, alpha, sub) in enumerate(panels):
         t0 = time.perf_counter()
-        L = LWD(table, alpha, n_walkers=a.walkers, tau=a.tau, eps=eps, seed=a.seed, engine=eng)
-        r = L.run(a.steps // a.tau)
+        L = LWD(table, alpha, n_walkers=n_w, tau=a.tau, eps=eps, seed=a.seed, engine=eng)
+        r = L.run(n_s // a.tau, progress_bar=False)
         dt = time.perf_counter() - t0
         ax = fig.add_subplot(1, len(panels), i + 1)
-        plot_walkers(table, r.history_k, r.history_p, ax=ax,
-                     title=f"{sub}: {table.name}, $\\alpha={alpha:+g}$, $\\Lambda={r.Lambda[0]:.4f}$")
+        plot_walkers(table, r.history_k, r.history_p, ax=ax, s_walkers=2.0, title=False)
+        m = r.history_k.shape[0]
+        ax.set_title(f"{sub} {table.name}, LWD $\\alpha={alpha:+g}$, $\\Lambda={r.Lambda[0] + 0.0:+.4f}$\n"
+                     f"last {m} of {n_s} collisions of {n_w} walkers ($\\varepsilon$={eps:g})",
+                     fontsize=9, pad=16)
         print(f"{name}[{i}] {table.name} alpha={alpha:+g}: Lambda={r.Lambda[0]:.5f} per collision, "
-              f"mean ESS {r.ess.mean():.1f}/{a.walkers}, ancestors {int(r.ancestors[0])}, "
-              f"{a.walkers} walkers x {a.steps} collisions (tau={a.tau}, eps={eps:g}) in {dt:.1f} s", flush=True)
+              f"mean ESS {r.ess.mean():.1f}/{n_w}, ancestors {int(r.ancestors[0])}, "
+              f"{n_w} walkers x {n_s} collisions (tau={a.tau}, eps={eps:g}) in {dt:.1f} s", flush=True)
         out.update({f"Lambda_{i}": r.Lambda[0], f"ess_{i}": r.ess[:, 0], f"ancestors_{i}": r.ancestors[0],
                     f"history_k_{i}": r.history_k, f"history_p_{i}": r.history_p, f"alpha_{i}": alpha,
                     f"table_{i}": np.array(table.name)})
-    os.makedirs(a.outdir, exist_ok=True)
-    png = os.path.join(a.outdir, f"{name}.png")
-    with atomic_path(png) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    save_npz_atomic(os.path.join(a.outdir, f"{name}.npz"), walkers=a.walkers, steps=a.steps, tau=a.tau,
+    if paper is not None and (n_w, n_s) != tuple(paper):
+        fig.suptitle(f"(paper: {paper[0]} walkers x {paper[1]} collisions; here {n_w} x {n_s})",
+                     fontsize=8, color="0.35")
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
+    with atomic_path(a.out) as tmp:
+        fig.savefig(tmp, dpi=a.dpi, format="png")
+    save_npz_atomic(os.path.splitext(a.out)[0] + ".npz", walkers=n_w, steps=n_s, tau=a.tau,
                     eps=eps, seed=a.seed, **out)
-    print("wrote", os.path.normpath(png))
+    print(a.out)

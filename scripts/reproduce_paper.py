@@ -2,13 +2,17 @@
 scripts/fig_*.py scripts (each takes --out and --quick), with a progress bar.
 
     python scripts/reproduce_paper.py            # full resolution (the parameter scan is long)
-    python scripts/reproduce_paper.py --quick    # fast low-resolution pass
+    python scripts/reproduce_paper.py --quick    # fast low-resolution pass (a few minutes)
     python scripts/reproduce_paper.py --only fig_bc,fig_parameter_space
+    python scripts/reproduce_paper.py --list     # paper label -> script -> PNG(s)
 
-The paper's figures and the scripts expected for them are listed in FIGURES;
-any other scripts/fig_*.py is run too. A missing script or a failing one is
-reported (with its stderr tail) and the others still run; the exit status is
-1 if any failed or is missing.
+The paper's figures and the scripts that draw them are listed in FIGURES
+(one script may draw several figures: fig_orbits_doubling.py writes f:orbits,
+f:stab and f:doubling). Each script is run once as
+``python scripts/<stem>.py --out <out>/<png> [--quick]`` (for a
+several-figure script --out is the folder). A missing script, a failing
+one, or one that does not write its PNG(s) is reported (with its stderr
+tail) and the others still run; the exit status is 1 if any failed.
 """
 import argparse
 import glob
@@ -22,41 +26,73 @@ sys.path.insert(0, ROOT)
 
 from pybill.util.progress import progress  # noqa: E402
 
-#: paper label -> script stem (scripts/<stem>.py writes figures/<stem>.png)
+#: paper label -> (script stem, PNG it writes into the output folder)
 FIGURES = {
-    "f:bc": "fig_bc", "f:quasi": "fig_quasi", "f:2per_stab": "fig_2per_stab", "f:param": "fig_param",
-    "f:orbits": "fig_orbits", "f:doubling": "fig_doubling", "f:stab": "fig_stab", "fig:mixed": "fig_mixed",
-    "fig:parabolic_vs_islands": "fig_parabolic_vs_islands",
-    "fig:parabolic_and_ergodic": "fig_parabolic_and_ergodic",
-    "fig:parabolic_and_ergodic2": "fig_parabolic_and_ergodic2",
-    "fig:parameter_space": "fig_parameter_space",
+    "f:bc": ("fig_bc", "fig_bc.png"),
+    "f:quasi": ("fig_quasi", "fig_quasi.png"),
+    "f:2per_stab": ("fig_orbits_2per_stab", "fig_orbits_2per_stab.png"),
+    "f:param": ("fig_orbits_param", "fig_orbits_param.png"),
+    "f:orbits": ("fig_orbits_doubling", "fig_orbits.png"),
+    "f:doubling": ("fig_orbits_doubling", "fig_doubling.png"),
+    "f:stab": ("fig_orbits_doubling", "fig_stab.png"),
+    "fig:mixed": ("fig_lwd_mixed", "fig_lwd_mixed.png"),
+    "fig:parabolic_vs_islands": ("fig_lwd_parabolic_vs_islands", "fig_lwd_parabolic_vs_islands.png"),
+    "fig:parabolic_and_ergodic": ("fig_lwd_parabolic_and_ergodic", "fig_lwd_parabolic_and_ergodic.png"),
+    "fig:parabolic_and_ergodic2": ("fig_lwd_stadium", "fig_lwd_stadium.png"),
+    "fig:parameter_space": ("fig_parameter_space", "fig_parameter_space.png"),
 }
+#: scripts/fig_*.py that are not paper figures (print tables, other options)
+NOT_FIGURES = {"fig_lwd_common", "fig_orbits_components", "fig_orbits_sliding"}
+
+
+def plan():
+    """[(stem, [(label, png), ...])] in FIGURES order, one entry per script."""
+    out = {}
+    for label, (stem, png) in FIGURES.items():
+        out.setdefault(stem, []).append((label, png))
+    return list(out.items())
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fast low-resolution pass")
-    ap.add_argument("--out-dir", default=os.path.join(ROOT, "figures"))
+    ap.add_argument("--out", "--out-dir", dest="out", default=os.path.join(ROOT, "figures"),
+                    help="output folder (default figures/)")
     ap.add_argument("--only", default=None, help="comma list of script stems")
+    ap.add_argument("--list", action="store_true", help="print label -> script -> PNG and exit")
     ap.add_argument("--timeout", type=float, default=None, help="seconds per script")
     a = ap.parse_args(argv)
     found = {os.path.splitext(os.path.basename(p))[0]: p
              for p in sorted(glob.glob(os.path.join(ROOT, "scripts", "fig_*.py")))}
-    stems = list(dict.fromkeys(list(FIGURES.values()) + sorted(found)))
+    todo = plan()
+    if a.list:
+        for stem, outs in todo:
+            for label, png in outs:
+                have = "ok" if stem in found else "MISSING"
+                print(f"{label:28s} scripts/{stem}.py -> {png}  [{have}]")
+        extra = sorted(set(found) - {s for s, _ in todo} - NOT_FIGURES)
+        for stem in extra:
+            print(f"{'(extra)':28s} scripts/{stem}.py")
+        return 0 if all(s in found for s, _ in todo) else 1
     if a.only:
-        stems = [s for s in a.only.split(",") if s]
-    label = {v: k for k, v in FIGURES.items()}
-    os.makedirs(a.out_dir, exist_ok=True)
+        want = [s for s in a.only.split(",") if s]
+        unknown = [s for s in want if s not in dict(todo)]
+        if unknown:
+            raise SystemExit(f"--only: not a figure script: {', '.join(unknown)}")
+        todo = [(s, o) for s, o in todo if s in want]
+    os.makedirs(a.out, exist_ok=True)
     report, bad = [], 0
-    for stem in progress(stems, desc="figures", enabled=None):
-        name = f"{label.get(stem, '(extra)'):28s} {stem}"
+    for stem, outs in progress(todo, total=len(todo), desc="figures", enabled=None):
+        name = f"{', '.join(l for l, _ in outs):28s} {stem}"
         if stem not in found:
             report.append(f"MISSING  {name}: scripts/{stem}.py not written yet")
             bad += 1
             continue
-        out = os.path.join(a.out_dir, f"{stem}.png")
-        cmd = [sys.executable, found[stem], "--out", out] + (["--quick"] if a.quick else [])
+        pngs = [os.path.join(a.out, png) for _, png in outs]
+        target = pngs[0] if len(pngs) == 1 else a.out
+        cmd = [sys.executable, found[stem], "--out", target] + (["--quick"] if a.quick else [])
         t0 = time.perf_counter()
+        before = {p: os.path.getmtime(p) if os.path.exists(p) else None for p in pngs}
         try:
             r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=a.timeout,
                                env=dict(os.environ, PYBILL_PROGRESS="0", MPLBACKEND="Agg"))
@@ -64,8 +100,11 @@ def main(argv=None):
         except subprocess.TimeoutExpired:
             ok, tail = False, [f"timed out after {a.timeout} s"]
         dt = time.perf_counter() - t0
+        stale = [p for p in pngs if not os.path.exists(p) or os.path.getmtime(p) == before[p]]
+        if ok and stale:
+            ok, tail = False, ["did not write " + ", ".join(os.path.relpath(p, ROOT) for p in stale)]
         if ok:
-            report.append(f"ok       {name}: {os.path.relpath(out, ROOT)} ({dt:.1f} s)")
+            report.append(f"ok       {name}: {', '.join(os.path.relpath(p, ROOT) for p in pngs)} ({dt:.1f} s)")
         else:
             bad += 1
             report.append(f"FAILED   {name} ({dt:.1f} s): " + " | ".join(tail))
