@@ -41,9 +41,24 @@ typedef struct {
     preal Mx[PYB_MAXP], My[PYB_MAXP], ux[PYB_MAXP], uy[PYB_MAXP];
     preal kap[PYB_MAXP], L[PYB_MAXP], kmid[PYB_MAXP], start[PYB_MAXP];
     preal invk[PYB_MAXP], hs[PYB_MAXP], hc[PYB_MAXP], tol[PYB_MAXP], hlf[PYB_MAXP];
+    preal Jx[PYB_MAXP], Jy[PYB_MAXP]; /* start point (joint) of piece j, for the chord test */
     intv live[PYB_MAXP];
     preal P, invP;
 } pieces;
+
+/* Start point of every piece: M - (L/2 sinc) u + b n, n = rot90(u), with
+ * b = (1 - cos Theta)/kap written as hs^2 kap / (1 + hc) (no cancellation
+ * for nearly flat arcs; segment: hs = L/2, kap = 0 -> M - L/2 u). Only the
+ * chord test of pyb_map.h uses it (a sign test guarded by a wide band), so
+ * its rounding never reaches a result. */
+PYB_INLINE void pyb_joints(pieces *pc)
+{
+    for (int j = 0; j < PYB_MAXP; j++) {
+        preal b = pc->hs[j] * pc->hs[j] * pc->kap[j] / (RC(1.0) + pc->hc[j]);
+        pc->Jx[j] = pc->Mx[j] - pc->hs[j] * pc->ux[j] - b * pc->uy[j];
+        pc->Jy[j] = pc->My[j] - pc->hs[j] * pc->uy[j] + b * pc->ux[j];
+    }
+}
 
 /* Copy the pieces of the lanes' tables (lane l has table tix[l]) into *pc. */
 PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const int *toff,
@@ -60,6 +75,7 @@ PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const 
     }
     pc->P = pk[13];
     pc->invP = pk[14];
+    pyb_joints(pc);
 #else
     real buf[PYB_NPF][PYB_W];
     for (int j = 0; j < PYB_MAXP; j++) {
@@ -89,6 +105,7 @@ PYB_INLINE void load_pieces(pieces *pc, __global const real *pk, __global const 
         if (j == 0) { pc->P = vload8(0, buf[13]); pc->invP = vload8(0, buf[14]); }
 #endif
     }
+    pyb_joints(pc);
 #endif
 }
 

@@ -43,28 +43,13 @@ typedef struct {
     realv kap;   /* curvature of the piece hit */
 } pyb_hit;
 
-PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
+/* All candidate pieces (the reference's rule): the smallest valid t wins,
+ * else the corner fallback. Writes the winner's piece, t, (X, Y) = (cos,
+ * sin) of its angle and y.u. */
+PYB_INLINE void pyb_scan_all(const pieces *pc, intv i0, realv x, realv y, realv dx, realv dy,
+                             realv ts, realv Xs, realv Ys, intv *jb_, realv *tb_, realv *Xb_,
+                             realv *Yb_, realv *yub_)
 {
-    /* boundary point x, tangent T and (cos, sin) of theta0 on piece i0 */
-    realv kap0 = selp(pc->kap, i0), invk0 = selp(pc->invk, i0);
-    realv ux0 = selp(pc->ux, i0), uy0 = selp(pc->uy, i0);
-    intv arc0 = kap0 > RC(0.0);
-    realv ch;
-    realv sh = pyb_sincos_half(RC(0.5) * kap0 * s0, &ch); /* |theta/2| <= pi/2 */
-    realv a = arc0 ? RC(2.0) * sh * ch * invk0 : s0;
-    realv b = arc0 ? RC(2.0) * sh * sh * invk0 : RC(0.0);
-    realv C0 = RC(1.0) - RC(2.0) * sh * sh, S0 = RC(2.0) * sh * ch;
-    realv x = selp(pc->Mx, i0) + a * ux0 - b * uy0;
-    realv y = selp(pc->My, i0) + a * uy0 + b * ux0;
-    realv Tx = C0 * ux0 - S0 * uy0, Ty = C0 * uy0 + S0 * ux0;
-    /* outgoing direction d = p T + sin(phi) rot90(T) */
-    realv sp = sqrt((RC(1.0) - p) * (RC(1.0) + p));
-    realv dx = p * Tx - sp * Ty, dy = p * Ty + sp * Tx;
-    /* same arc: rotation by 2 phi, chord 2 sin(phi)/kap */
-    realv c2 = (p - sp) * (p + sp), s2 = RC(2.0) * p * sp;
-    realv Xs = C0 * c2 - S0 * s2, Ys = S0 * c2 + C0 * s2;
-    realv ts = arc0 ? RC(2.0) * sp * invk0 : PYB_INF;
-
     realv tbest = PYB_INF, Xb = RC(1.0), Yb = RC(0.0), yub = RC(0.0);
     intv jb = (intv)(-1);
     realv vfb = PYB_INF, tfb = RC(0.0), Xf = RC(1.0), Yf = RC(0.0), yuf = RC(0.0);
@@ -119,6 +104,103 @@ PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
         Yb = none ? Yf : Yb;
         yub = none ? yuf : yub;
     }
+    *jb_ = jb;
+    *tb_ = tbest;
+    *Xb_ = Xb;
+    *Yb_ = Yb;
+    *yub_ = yub;
+}
+
+PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
+{
+    /* boundary point x, tangent T and (cos, sin) of theta0 on piece i0 */
+    realv kap0 = selp(pc->kap, i0), invk0 = selp(pc->invk, i0);
+    realv ux0 = selp(pc->ux, i0), uy0 = selp(pc->uy, i0);
+    intv arc0 = kap0 > RC(0.0);
+    realv ch;
+    realv sh = pyb_sincos_half(RC(0.5) * kap0 * s0, &ch); /* |theta/2| <= pi/2 */
+    realv a = arc0 ? RC(2.0) * sh * ch * invk0 : s0;
+    realv b = arc0 ? RC(2.0) * sh * sh * invk0 : RC(0.0);
+    realv C0 = RC(1.0) - RC(2.0) * sh * sh, S0 = RC(2.0) * sh * ch;
+    realv x = selp(pc->Mx, i0) + a * ux0 - b * uy0;
+    realv y = selp(pc->My, i0) + a * uy0 + b * ux0;
+    realv Tx = C0 * ux0 - S0 * uy0, Ty = C0 * uy0 + S0 * ux0;
+    /* outgoing direction d = p T + sin(phi) rot90(T) */
+    realv sp = sqrt((RC(1.0) - p) * (RC(1.0) + p));
+    realv dx = p * Tx - sp * Ty, dy = p * Ty + sp * Tx;
+    /* same arc: rotation by 2 phi, chord 2 sin(phi)/kap */
+    realv c2 = (p - sp) * (p + sp), s2 = RC(2.0) * p * sp;
+    realv Xs = C0 * c2 - S0 * s2, Ys = S0 * c2 + C0 * s2;
+    realv ts = arc0 ? RC(2.0) * sp * invk0 : PYB_INF;
+
+#if PYB_FULLSCAN
+    intv jb;
+    realv tbest, Xb, Yb, yub;
+    pyb_scan_all(pc, i0, x, y, dx, dy, ts, Xs, Ys, &jb, &tbest, &Xb, &Yb, &yub);
+#else
+    /* Chord test (tables are convex, pybill.geometry.Table): the ray leaves
+     * the polygon of the joints through the chord of the piece it hits (it
+     * enters through chord i0, or never meets the polygon and returns to
+     * arc i0). cr[j] = d x (J_j - x): the exit chord has its start joint to
+     * the right of the ray and its end joint (next piece's start) to the left. */
+    realv cr[PYB_MAXP];
+#pragma unroll
+    for (int j = 0; j < PYB_MAXP; j++) cr[j] = dx * (pc->Jy[j] - y) - dy * (pc->Jx[j] - x);
+    intv jc = i0; /* no exit chord: same arc */
+#pragma unroll
+    for (int j = 0; j < PYB_MAXP; j++) {
+#if PYB_UNIFORM
+        realv ce = cr[(j + 1) % PYB_MAXP];
+#else
+        realv ce = (j + 1 < PYB_MAXP) ? ((pc->live[(j + 1) % PYB_MAXP]) ? cr[(j + 1) % PYB_MAXP] : cr[0]) : cr[0];
+#endif
+        intv ex = (cr[j] < RC(0.0)) & (ce >= RC(0.0)) & (i0 != (intv)j) & pc->live[j];
+        jc = ex ? (intv)j : jc;
+    }
+    /* that one candidate, with the loop's arithmetic (same bits) */
+    realv kj = selp(pc->kap, jc), ikj = selp(pc->invk, jc);
+    realv uxj = selp(pc->ux, jc), uyj = selp(pc->uy, jc);
+    realv hsj = selp(pc->hs, jc), hcj = selp(pc->hc, jc), hlfj = selp(pc->hlf, jc);
+    realv y0x = x - selp(pc->Mx, jc), y0y = y - selp(pc->My, jc);
+    realv dn = -dx * uyj + dy * uxj, y0n = -y0x * uyj + y0y * uxj;
+    realv B = kj * (y0x * dx + y0y * dy) - dn;
+    realv C = kj * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;
+    realv disc = B * B - kj * C;
+    realv sq = sqrt(VMAX(disc, RC(0.0)));
+    realv t = (B > RC(0.0)) ? -C / (B + sq) : ((kj > RC(0.0)) ? (-B + sq) * ikj : PYB_INF);
+    t = ((disc >= RC(0.0)) & (t < PYB_INF)) ? t : PYB_INF;
+    realv tt = (t < PYB_INF) ? t : RC(0.0);
+    realv hx = y0x + tt * dx, hy = y0y + tt * dy;
+    realv yu = hx * uxj + hy * uyj, yn = -hx * uyj + hy * uxj;
+    realv X = RC(1.0) - kj * yn, Y = kj * yu;
+    realv margin = hsj * X - hcj * VABS(yu);
+    intv same = jc == i0;
+    t = same ? ts : t;
+    X = same ? Xs : X;
+    Y = same ? Ys : Y;
+    yu = same ? RC(0.0) : yu;
+    margin = same ? hsj * Xs - hcj * VABS(Ys) * ikj : margin;
+    /* Accepted only far from every joint (start x and hit inside their
+     * pieces by PYB_BAND of the half length, t > T_MIN): then the ray meets
+     * the boundary only at x and this hit, no other candidate of the full
+     * scan is valid, and the full scan would give these very bits. Else
+     * (~1e-6 of the steps, corners, sign ties) the full scan decides. */
+    realv hlf0 = selp(pc->hlf, i0);
+    intv ok = (t < PYB_INF) & ((t > T_MIN) | same) & (margin >= PYB_BAND * hlfj)
+              & (VABS(s0) <= hlf0 - PYB_BAND * hlf0);
+    intv jb = jc;
+    realv tbest = t, Xb = X, Yb = Y, yub = yu;
+    if (ANY(!ok)) {
+        intv jf;
+        realv tf, Xf, Yf, yuf;
+        pyb_scan_all(pc, i0, x, y, dx, dy, ts, Xs, Ys, &jf, &tf, &Xf, &Yf, &yuf);
+        jb = ok ? jb : jf;
+        tbest = ok ? tbest : tf;
+        Xb = ok ? Xb : Xf;
+        Yb = ok ? Yb : Yf;
+        yub = ok ? yub : yuf;
+    }
+#endif
     pyb_hit h;
     h.j = jb;
     h.tau = tbest;

@@ -35,6 +35,7 @@ typedef float real;
 #define S_TOL RC(1e-5)          /* relative tolerance of the piece test (reference: 1e-12) */
 #define SP_MIN RC(1e-10)        /* floor of sin(phi) in the tangent map (only p = +-1 exactly) */
 #define P_MAX (1.0f - 0x1.0p-24f) /* largest float below 1: noisy p stays in (-1, 1) */
+#define PYB_BAND RC(1e-2)       /* chord-test acceptance band (pyb_map.h) */
 #else
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 typedef double real;
@@ -45,6 +46,14 @@ typedef double real;
 #define S_TOL 1e-12
 #define SP_MIN 1e-100
 #define P_MAX (1.0 - 0x1.0p-53)
+#define PYB_BAND 1e-6           /* chord-test acceptance band, relative to L/2 (pyb_map.h) */
+#endif
+
+/* -D PYB_FULLSCAN=1: the map tests every candidate piece in every step (the
+ * reference's rule written out; the tests compare the default chord-test
+ * build against it bit for bit). */
+#ifndef PYB_FULLSCAN
+#define PYB_FULLSCAN 0
 #endif
 
 #if PYB_W == 1
@@ -52,8 +61,16 @@ typedef real realv;
 typedef int intv;
 typedef uint uintv;
 typedef ulong ulongv;
+#if PYB_SGANY
+/* runtimes that vectorise work items (Intel's CPU runtime): a branch on
+ * sub_group_any is uniform over the SIMD lanes, so it is a real jump and not
+ * a masked execution of its body in every step */
+#define ANY(m) sub_group_any(m)
+#define ALL(m) sub_group_all(m)
+#else
 #define ANY(m) (m)
 #define ALL(m) (m)
+#endif
 #define TO_REALV(x) ((real)(x))
 #define TO_INTV(x) ((int)(x))
 #define TO_UINTV(x) ((uint)(x))

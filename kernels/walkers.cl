@@ -78,8 +78,12 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
                       __global real *hk, __global real *hp, const uint hlen, const uint hevery,
                       const uint nvec)
 {
-    const uint g = get_global_id(0);
-    if (g >= nvec) return;
+    /* padding work items (global size rounded up to the work group) run the
+     * last walker's steps without storing: every work item of a sub-group
+     * reaches the sub_group_any of PYB_SGANY builds */
+    const uint gid = get_global_id(0);
+    const int act = gid < nvec;
+    const uint g = act ? gid : nvec - 1;
     realv K = VLOADR(g, k), Pp = VLOADR(g, p);
 #if PYB_TESTMAP == 0
     int tix[PYB_W];
@@ -126,10 +130,12 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
         K = K + eps * g1;
         K = (K < RC(0.0)) ? K + pc.P : K;
         K = (K >= pc.P) ? K - pc.P : K;
-        if (ANY((K < RC(0.0)) | (K >= pc.P))) { /* kicks beyond one perimeter */
-            K = K - pc.P * floor(K * pc.invP);
-            K = (K < RC(0.0)) ? K + pc.P : K;
-            K = (K >= pc.P) ? K - pc.P : K;
+        intv far = (K < RC(0.0)) | (K >= pc.P);
+        if (ANY(far)) { /* kicks beyond one perimeter (only those lanes change) */
+            realv Kr = K - pc.P * floor(K * pc.invP);
+            Kr = (Kr < RC(0.0)) ? Kr + pc.P : Kr;
+            Kr = (Kr >= pc.P) ? Kr - pc.P : Kr;
+            K = far ? Kr : K;
         }
         realv q = Pp + eps * g2;
         intv out = VABS(q) > RC(1.0);
@@ -152,13 +158,14 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #endif
 #endif
 #if PYB_HISTORY
-        if ((n + 1) % hevery == 0) {
+        if (act && (n + 1) % hevery == 0) {
             ulong row = ((n + 1) / hevery - 1) % hlen;
             VSTORER(K, row * nvec + g, hk);
             VSTORER(Pp, row * nvec + g, hp);
         }
 #endif
     }
+    if (!act) return;
     VSTORER(K, g, k);
     VSTORER(Pp, g, p);
 #if PYB_TANGENT

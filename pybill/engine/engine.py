@@ -23,12 +23,16 @@ class Engine:
         double8/float8 vectors). Default: 8 on CPU devices (PoCL does not
         vectorise the step loop by itself), 1 on Intel's CPU runtime (its
         compiler vectorises across work items) and on GPUs.
+    options: extra build defines for every program of this engine (expert
+        and test use), e.g. ``{"PYB_FULLSCAN": 1}``: test every candidate
+        piece in every step instead of the chord test (same results, slower).
 
     Raises ValueError for bad arguments and EngineError when no suitable
     device exists.
     """
 
-    def __init__(self, device=None, precision: str = "double", width: int | None = None):
+    def __init__(self, device=None, precision: str = "double", width: int | None = None,
+                 options: dict | None = None):
         import pyopencl as cl
 
         if precision not in PRECISIONS:
@@ -42,6 +46,9 @@ class Engine:
         if width not in (1, 8):
             raise ValueError(f"width must be 1 or 8, got {width!r}")
         self.width = int(width)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options must be a dict of build defines, got {options!r}")
+        self.options = dict(options or {})
         self.context = cl.Context([self.device])
         self.queue = cl.CommandQueue(self.context)
         self.dtype = np.dtype(np.float64 if precision == "double" else np.float32)
@@ -50,6 +57,10 @@ class Engine:
         # runtime picks a large group); no speed difference measured
         # (Intel's runtime vectorises across work items: it wants large groups)
         self.default_local_size = (128 if intel else 8) if is_cpu else None
+        # Intel's runtime vectorises work items: rare-case branches of the
+        # scalar kernel are made uniform with sub_group_any (else its
+        # vectoriser executes their bodies masked in every step)
+        self.subgroup_any = intel and self.width == 1
 
     @property
     def fp64(self) -> bool:
@@ -63,8 +74,11 @@ class Engine:
     def defines(self, **extra) -> dict:
         """Build defines for this engine (precision, width) plus ``extra``."""
         d = {"PYB_W": self.width}
+        if self.subgroup_any:
+            d["PYB_SGANY"] = 1
         if self.precision == "single":
             d["PYB_SINGLE"] = True
+        d.update(self.options)
         d.update(extra)
         return d
 
