@@ -60,6 +60,7 @@ from ..dynamics.billiard_map import billiard_map
 from ..dynamics.orbit import iterate
 from ..geometry.squash import c0 as c0_of
 from .cluster import cluster_walkers
+from .newton_multi import newton_multi
 from .regularity import DIGITS_REGULAR, birkhoff_digits
 
 __all__ = ["DetectSettings", "analyse_walkers", "analyse_batch", "reference_orbits", "island_area",
@@ -218,7 +219,6 @@ def _prepare(table, k, p, s):
 def _refine(table, P, s, dn_list):
     """Newton candidates and orbits of one table (P: _prepare's dict;
     dn_list: near-returns (max_period,) of each cluster's centre)."""
-    from ..orbits.newton import newton
     from ..orbits.periodic import make_orbit, orbit_distance
 
     k, p, clusters, starts = P["k"], P["p"], P["clusters"], P["starts"]
@@ -227,19 +227,20 @@ def _refine(table, P, s, dn_list):
         dn = dn_list[ci]
         for n in (np.argsort(dn, kind="stable")[: s.n_candidates] + 1).tolist():
             plan.append((ci, int(n), st))
-    # one vectorised Newton call per period (every point is refined independently)
+    # one vectorised multi-period Newton call for every candidate of the table
     res = {}
-    for n in sorted({n for _, n, _ in plan}):
-        rows = [(ci, st) for ci, nn, st in plan if nn == n]
-        sk = np.concatenate([k[st] for _, st in rows]); sp = np.concatenate([p[st] for _, st in rows])
-        r = newton(table, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), n, max_iter=s.newton_iter)
+    if plan:
+        sk = np.concatenate([k[st] for _, _, st in plan]); sp = np.concatenate([p[st] for _, _, st in plan])
+        nn = np.concatenate([np.full(st.size, n, np.int64) for _, n, st in plan])
+        r = newton_multi(table, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), nn, max_iter=s.newton_iter)
         jump = _unit_dist(table, r.k, r.p, sk, sp)
         ok = r.converged & (jump <= s.max_jump)
-        q = np.full(sk.size, n, np.int64)
-        if np.any(ok):
-            q[ok] = _minimal_periods(table, r.k[ok], r.p[ok], n)
+        q = nn.copy()
+        for n in np.unique(nn[ok]):
+            sel = np.flatnonzero(ok & (nn == n))
+            q[sel] = _minimal_periods(table, r.k[sel], r.p[sel], int(n))
         off = 0
-        for ci, st in rows:
+        for ci, n, st in plan:
             sl = slice(off, off + st.size)
             res[(ci, n)] = (r.k[sl], r.p[sl], ok[sl], q[sl], jump[sl])
             off += st.size
@@ -248,8 +249,15 @@ def _refine(table, P, s, dn_list):
         rk, rp, ok, q, jump = res[(ci, n)]
         cand = dict(cluster=ci, period=n, near_return=float(dn_list[ci][n - 1]), converged=0, orbit=None)
         for j in np.flatnonzero(ok):
-            orb = make_orbit(table, float(rk[j]), float(rp[j]), int(q[j]))
             cand["converged"] += 1
+            # a point within 1e-9 of a point of a known orbit of the same period
+            # is that orbit (cheap test before building the orbit)
+            hit = [i for i, (o, _) in enumerate(found) if o.period == q[j] and np.min(_unit_dist(
+                table, o.points[:, 0], o.points[:, 1], rk[j], rp[j])) < 1e-9]
+            if hit:
+                cand["orbit"] = hit[0]
+                continue
+            orb = make_orbit(table, float(rk[j]), float(rp[j]), int(q[j]))
             same = [i for i, (o, _) in enumerate(found) if orbit_distance(table, orb, o) < 1e-7]
             if same:
                 cand["orbit"] = same[0]

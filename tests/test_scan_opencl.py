@@ -1,0 +1,74 @@
+"""The OpenCL scan path (engine LWD + engine analysis orbits): known
+verdicts on a small grid, a table's verdict independent of its batch (bit
+for bit), and the multi-period Newton equal to the per-period one."""
+import json
+
+import numpy as np
+import pytest
+
+from pybill.geometry import squash
+from pybill.orbits.newton import newton
+from pybill.scans.islands import DetectSettings
+from pybill.scans.newton_multi import newton_multi
+from pybill.scans.runner import scan
+
+PAIRS = [(0.1, 4.0), (0.1, 13.0), (0.6, 1.6)]
+DETECT = DetectSettings(walkers=400, collisions=1000)
+
+
+def _key(r):
+    ev = r["evidence"]
+    return (r["b"], r["c"], r["island"], r["period"], r["code"], r["trace"], json.dumps(ev["orbits"]),
+            json.dumps(ev["clusters"]), ev["lwd"]["Lambda"], ev["lwd"]["ess_min"], json.dumps(ev["digits"]))
+
+
+@pytest.fixture(scope="module")
+def batched(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ocl") / "b.sqlite"
+    rows, timing = scan(PAIRS, out, seed=1, detect=DETECT, batch=3, backend="opencl", progress_bar=False)
+    return {(r["b"], r["c"]): r for r in rows}, timing
+
+
+def test_opencl_known_verdicts(batched):
+    v, timing = batched
+    assert timing["tables"] == 3 and timing["advance"] > 0
+    isl = v[(0.1, 4.0)]
+    assert isl["island"] and isl["period"] == 6 and abs(isl["trace"]) < 2  # paper: period 6
+    assert sorted(isl["code"]) == sorted("bblrrl")
+    assert isl["evidence"]["island"]["area"]["area"] > 0 and isl["evidence"]["digits"]["median"] > 6
+    assert isl["evidence"]["lwd"]["source"] == "opencl"
+    mixed = v[(0.6, 1.6)]
+    assert mixed["island"] and mixed["period"] == 2 and mixed["code"] == "lr" and abs(mixed["trace"]) < 2
+    no = v[(0.1, 13.0)]
+    assert not no["island"] and no["evidence"]["c_above_c0"] and no["evidence"]["diametrical_fraction"] > 0.5
+    assert no["evidence"]["digits"]["median"] < 4
+
+
+def test_opencl_table_alone_equals_in_batch(batched, tmp_path):
+    v, _ = batched
+    alone, _ = scan([(0.1, 4.0)], tmp_path / "a.sqlite", seed=1, detect=DETECT, batch=1, backend="opencl",
+                    progress_bar=False)
+    assert _key(alone[0]) == _key(v[(0.1, 4.0)])
+    # resuming with another batch size is accepted (the batch is not a setting) and keeps the rows
+    rows, T = scan(PAIRS, tmp_path / "a.sqlite", seed=1, detect=DETECT, batch=2, backend="opencl",
+                   mode="resume", progress_bar=False, max_batches=1)
+    got = {(r["b"], r["c"]): r for r in rows}
+    assert _key(got[(0.1, 4.0)]) == _key(v[(0.1, 4.0)])
+    assert (0.1, 13.0) in got and _key(got[(0.1, 13.0)]) == _key(v[(0.1, 13.0)])
+
+
+def test_newton_multi_equals_newton():
+    t = squash(0.1, 4.0)
+    rng = np.random.default_rng(3)
+    k = rng.random(12) * t.perimeter
+    p = rng.uniform(-0.9, 0.9, 12)
+    n = np.array([1, 2, 6, 6, 3, 2, 12, 6, 4, 2, 6, 1])
+    m = newton_multi(t, k, p, n, max_iter=12)
+    for q in np.unique(n):
+        sel = n == q
+        r = newton(t, k[sel], p[sel], int(q), max_iter=12)
+        assert np.array_equal(r.k, m.k[sel]) and np.array_equal(r.p, m.p[sel])
+        assert np.array_equal(r.converged, m.converged[sel])
+    assert m.converged.any()
+    with pytest.raises(ValueError, match="periods"):
+        newton_multi(t, k, p, n[:3])
