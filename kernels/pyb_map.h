@@ -8,8 +8,13 @@
  *    theta/2 (sh, ch) (polynomial, pyb_trig.h):  a = s sinc(theta) = 2 sh ch / kap,
  *    b = s versc(theta) = 2 sh^2 / kap  (segment: a = s, b = 0), x = M + a u + b n,
  *    tangent T = cos(theta) u + sin(theta) n.
+ *  * Which piece: the chord test (convex tables) names the one candidate
+ *    piece (the chord of the joint polygon the ray leaves through); the full
+ *    scan of every piece (the reference's rule, pyb_scan_all) runs only when
+ *    the start or the hit lies within PYB_BAND L/2 of a joint (and always
+ *    with -D PYB_FULLSCAN=1). Both give the same bits (tests/test_engine_chord.py).
  *  * Flight to piece j != i: kap t^2 + 2 B t + C = 0, larger root in the
- *    cancellation-free form (one sqrt, one division per piece).
+ *    cancellation-free form (one sqrt, one division per candidate).
  *  * Same arc: the exact advance by the angle 2 phi, done as a rotation of
  *    (cos theta, sin theta) by (cos 2phi, sin 2phi) = (p^2 - sin^2, 2 p sin):
  *    no atan2; the chord is 2 sin(phi)/kap; p is kept exactly.
