@@ -34,14 +34,16 @@ TARGET_S = 300.0
 
 
 def run(backend, pairs, args):
-    d = DetectSettings(walkers=args.walkers, collisions=args.collisions)
+    d = DetectSettings(walkers=args.walkers, collisions=args.collisions, clone_every=args.clone_every)
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or os.path.join(tmp, "bench.sqlite")
         t0 = time.perf_counter()
+        c0 = time.process_time()
         rows, T = scan(pairs, out, seed=1, detect=d, batch=args.batch, backend=backend,
                        mode="overwrite", workers=args.workers, progress_bar=None)
         wall = time.perf_counter() - t0
     T["wall"] = wall
+    T["cpu"] = time.process_time() - c0  # this process, all its threads (PoCL's included)
     T["islands"] = sum(r["island"] for r in rows)
     return T
 
@@ -53,7 +55,8 @@ def main(argv=None):
     ap.add_argument("--sample", type=int, default=0, help="only this many tables, spread over the grid")
     ap.add_argument("--walkers", type=int, default=1000)
     ap.add_argument("--collisions", type=int, default=2000)
-    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--batch", type=int, default=32)
+    ap.add_argument("--clone-every", type=int, default=10, help="cloning interval tau (collisions)")
     ap.add_argument("--workers", type=int, default=1, help="local processes (numpy backend)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
@@ -76,15 +79,18 @@ def main(argv=None):
                 pass
         res[be] = run(be, pairs, args)
     n, N = len(pairs), len(full)
-    keys = ["advance", "cloning", "lwd", "refine", "io", "wall"]
+    keys = ["advance", "cloning", "lwd", "refine", "io", "wall", "cpu"]
     names = dict(advance="LWD kernels (advance)", cloning="cloning (resample+copy)", lwd="LWD total",
-                 refine="orbit refinement + regularity", io="store I/O", wall="wall (end to end)")
+                 refine="analysis (engine orbits+Newton)", io="store I/O", wall="wall (end to end)",
+                 cpu="CPU time (process)")
     print(f"# {n} of {N} tables, {args.walkers} walkers x {args.collisions} collisions, batch {args.batch}")
     print(f"{'stage':34s}" + "".join(f"{be + ' [s]':>14s}{'per table':>12s}" for be in res))
     for k in keys:
         print(f"{names[k]:34s}" + "".join(f"{T[k]:14.2f}{T[k] / n:12.4f}" for T in res.values()))
     for be, T in res.items():
         ext = T["wall"] / n * N
+        print(f"{be}: CPU time {T['cpu']:.1f} s = {T['cpu'] / T['wall']:.2f} x wall "
+              f"(2 cores: 2.0 = both cores busy; less = waiting for the shared machine)")
         print(f"{be}: islands found in {T['islands']}/{n}; extrapolated paper scan {ext:.0f} s "
               f"= {ext / TARGET_S:.2f} x the 5-minute target")
     if len(res) == 2:

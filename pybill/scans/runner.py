@@ -69,11 +69,19 @@ def scan_settings(detect: DetectSettings, seed: int, batch: int, backend: str) -
     return d
 
 
-def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=None):
-    """Detect islands on the tables of one batch. Returns (verdicts, timing)."""
+def lwd_stage(pairs, detect: DetectSettings, seed: int, backend: str, device=None):
+    """First half of :func:`run_batch`: the LWD of one batch.
+    Returns (pairs, tables, walkers, timing)."""
     t0 = time.perf_counter()
     tables = [squash(b, c) for b, c in pairs]
     walkers, timing = run_lwd(tables, detect, seed, backend, device)
+    return pairs, tables, walkers, dict(timing, lwd=time.perf_counter() - t0)
+
+
+def analysis_stage(staged, detect: DetectSettings, backend: str, device=None):
+    """Second half of :func:`run_batch`: island analysis of a batch's LWD
+    walkers (``staged`` = lwd_stage's result). Returns (verdicts, timing)."""
+    pairs, tables, walkers, timing = staged
     t1 = time.perf_counter()
     orbits = None
     if backend == "opencl":  # the analysis orbits: eps = 0 launches on the same device
@@ -83,10 +91,30 @@ def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=Non
     out = analyse_batch(tables, [(w["k"], w["p"]) for w in walkers], detect,
                         [w["info"] for w in walkers], orbits)
     t2 = time.perf_counter()
-    timing = dict(timing, lwd=t1 - t0, refine=t2 - t1, tables=len(tables))
+    timing = dict(timing, refine=t2 - t1, tables=len(tables))
     for v in out:
-        v["evidence"]["batch"] = dict(first=list(pairs[0]), size=len(pairs), lwd_seconds=t1 - t0)
+        v["evidence"]["batch"] = dict(first=list(pairs[0]), size=len(pairs), lwd_seconds=timing["lwd"])
     return out, timing
+
+
+def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=None):
+    """Detect islands on the tables of one batch. Returns (verdicts, timing)."""
+    return analysis_stage(lwd_stage(pairs, detect, seed, backend, device), detect, backend, device)
+
+
+def _pipelined(subs, detect, seed, backend, commit):
+    """One device, OpenCL: the LWD of batch i + 1 (main thread; the kernels
+    run without the GIL) overlaps the analysis of batch i (one helper thread,
+    its own Engine). Same results as run_batch in sequence."""
+    with ThreadPoolExecutor(1) as pool:
+        fut = None
+        for bt, dev in subs:
+            staged = lwd_stage(bt, detect, seed, backend, dev)
+            if fut is not None:
+                commit(fut.result())
+            fut = pool.submit(analysis_stage, staged, detect, backend, dev)
+        if fut is not None:
+            commit(fut.result())
 
 
 def _device_for_worker():
@@ -117,14 +145,16 @@ def _local_task(pairs, detect_dict, seed, backend, device=None):
 
 def scan(pairs, out, *, seed: int = 1, detect: DetectSettings = DetectSettings(), batch: int = 16,
          backend: str = "auto", mode: str = "new", scheduler=None, workers: int = 1,
-         progress_bar=None, max_batches=None):
+         progress_bar=None, max_batches=None, pipeline: bool = True):
     """Run the scan (module doc) and return (rows of the whole store, timing).
 
     pairs: iterable of (b, c); out: path of the SQLite store; mode: "new",
     "resume" or "overwrite" (:func:`pybill.scans.store.open_store`);
     scheduler: a Dask scheduler address (str) or a distributed.Client;
     workers: local processes for the numpy backend; max_batches: stop after
-    this many batches (for tests and benchmarks). timing: seconds spent in
+    this many batches (for tests and benchmarks); pipeline: on one OpenCL
+    device, overlap batch i's analysis with batch i + 1's LWD (default
+    True; results identical). timing: seconds spent in
     LWD kernels (advance), cloning, refinement, store I/O, and wall.
     """
     backend = resolve_backend(backend)
@@ -168,7 +198,9 @@ def scan(pairs, out, *, seed: int = 1, detect: DetectSettings = DetectSettings()
                 subs = [(bt, devices[0]) for bt in todo]
             else:
                 pool, nslots, subs = None, 1, [(bt, devices[0]) for bt in todo]
-            if pool is None:
+            if pool is None and backend == "opencl" and pipeline:
+                _pipelined(subs, detect, seed, backend, commit)
+            elif pool is None:
                 for bt, dev in subs:
                     commit(_local_task(bt, dd, seed, backend, dev))
             else:
