@@ -228,7 +228,7 @@ def main():
             continue
         widths = (8, 1) if d.type == "cpu" else (1,)  # Intel runtime: W=1 is its default
         for w in widths:
-            engines.append((f"{d.name} [{d.platform}] W={w}", Engine(device=d.index, width=w)))
+            engines.append((f"{d.name[:22]} [{d.platform[:15]}] W={w}", Engine(device=d.index, width=w)))
     nb = make_numba()
     rows = []
     for N in sizes:
@@ -245,14 +245,15 @@ def main():
                 s_e = max(1, work // N)
                 dt, dc = bench_engine(eng, N, s_e, tan, noi)
                 res[name] = (N * s_e / dt, 2 * N * s_e / dc)
-            base = res["numpy"][0]
-            nbr = next((v[0] for k, v in res.items() if k.startswith("numba")), None)
+            base, cbase = res["numpy"]
+            nbr = next((v for k, v in res.items() if k.startswith("numba")), (math.nan, math.nan))
             for name, (r, rc) in res.items():
-                rows.append((N, vname[(tan, noi)], name, r, rc, r / base, r / nbr if nbr else float("nan")))
-    print(f"{'N':>8}  {'work per step':18}  {'implementation':62}  {'steps/s':>9}  {'cpu-eq':>9}  "
-          f"{'x numpy':>8}  {'x numba':>8}")
-    for N, v, name, r, rc, xn, xb in rows:
-        print(f"{N:>8}  {v:18}  {name:62}  {r:9.3g}  {rc:9.3g}  {xn:8.1f}  {xb:8.2f}")
+                rows.append((N, vname[(tan, noi)], name, r, rc, r / base, r / nbr[0], rc / cbase, rc / nbr[1]))
+    # ratios from wall clock and from CPU time (cpu-eq: robust to other load)
+    print(f"{'N':>8}  {'work per step':18}  {'implementation':58}  {'steps/s':>9}  {'cpu-eq':>9}  "
+          f"{'x numpy':>8}  {'x numba':>8}  {'cpu x np':>8}  {'cpu x nb':>8}")
+    for N, v, name, r, rc, xn, xb, cxn, cxb in rows:
+        print(f"{N:>8}  {v:18}  {name:58}  {r:9.3g}  {rc:9.3g}  {xn:8.1f}  {xb:8.2f}  {cxn:8.1f}  {cxb:8.2f}")
 
 
 if __name__ == "__main__":
