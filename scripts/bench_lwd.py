@@ -26,13 +26,17 @@ def one(tables, alpha, walkers, steps, tau, engine, label):
     for k in L.timing:
         L.timing[k] = 0.0
     t0 = time.perf_counter()
+    c0 = time.process_time()
     L.run(steps // tau, progress_bar=False)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     T = L.timing
     N = L.groups.N
     parts = " ".join(f"{k}={100 * v / wall:5.1f}%" for k, v in T.items())
     print(f"{label:<28} N={N:>8} steps={steps:>6} tau={tau:>3}  {wall:8.2f} s  "
-          f"{N * steps / wall:10.3g} walker-collisions/s  {parts}", flush=True)
+          f"{N * steps / wall:10.3g} walker-collisions/s  {parts}  "
+          f"python(resample+other)={100 * (T['resample'] + T['other']) / wall:5.1f}%  cpu={cpu:.2f} s",
+          flush=True)
     return wall, T
 
 

@@ -72,3 +72,36 @@ def test_newton_multi_equals_newton():
     assert m.converged.any()
     with pytest.raises(ValueError, match="periods"):
         newton_multi(t, k, p, n[:3])
+
+
+def test_engine_newton_and_jacobian_agree_with_reference():
+    from pybill.engine import Engine
+    from pybill.orbits.periodic import orbit_data
+    from pybill.scans.engine_newton import engine_jacobian, engine_newton
+    eng = Engine()
+    tabs = [squash(0.1, 4.0), squash(0.6, 1.6)]
+    rng = np.random.default_rng(1)
+    k = np.r_[rng.random(4) * tabs[0].perimeter, rng.random(4) * tabs[1].perimeter]
+    p = rng.uniform(-0.9, 0.9, 8)
+    tix = np.repeat([0, 1], 4)
+    for n in (1, 2, 5):
+        Kn, Pn, J = engine_jacobian(eng, tabs, tix, k, p, n)
+        for t in (0, 1):
+            d = orbit_data(tabs[t], k[tix == t], p[tix == t], n)
+            assert np.max(np.abs(Kn[tix == t] - d["K"][-1])) < 1e-12
+            assert np.max(np.abs(J[tix == t] - d["J"])) < 1e-10 * np.max(np.abs(d["J"]))
+    # Newton from near isolated periodic points: the engine refiner lands where the reference does
+    from pybill.scans.islands import reference_newton
+    tix = np.repeat([0, 1], 40)
+    k = rng.random(80) * np.array([t.perimeter for t in tabs])[tix]
+    p = rng.uniform(-0.9, 0.9, 80)
+    n = np.where(tix == 0, 6, 2)
+    k0, p0, c0 = reference_newton(tabs, tix, k, p, n, max_iter=30)
+    # (period-2 points have p = 0; on (0.1, 4) they form the diametrical family: not isolated)
+    keep = c0 & ((tix == 1) | (np.abs(p0) > 0.05))
+    assert keep[tix == 1].any() and keep[tix == 0].any()
+    kk, pp, tt, nn = k0[keep] + 1e-5, p0[keep] - 1e-5, tix[keep], n[keep]
+    ref = reference_newton(tabs, tt, kk, pp, nn, max_iter=12)
+    got = engine_newton(eng)(tabs, tt, kk, pp, nn, max_iter=12)
+    assert ref[2].all() and got[2].all()
+    assert np.max(np.abs(ref[0] - got[0])) < 1e-10 and np.max(np.abs(ref[1] - got[1])) < 1e-10

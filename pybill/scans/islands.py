@@ -63,7 +63,7 @@ from .cluster import cluster_walkers
 from .newton_multi import newton_multi
 from .regularity import DIGITS_REGULAR, birkhoff_digits
 
-__all__ = ["DetectSettings", "analyse_walkers", "analyse_batch", "reference_orbits", "island_area",
+__all__ = ["DetectSettings", "analyse_walkers", "analyse_batch", "reference_orbits", "reference_newton", "island_area",
            "diametrical_fraction"]
 
 
@@ -130,17 +130,32 @@ def reference_orbits(tables, tix, k, p, n):
     return K, Pp
 
 
-def _minimal_periods(table, k, p, n, tol=1e-9):
-    """Minimal periods (M,) of period-n points (k, p) (M,)."""
+def _minimal_periods(tables, tix, k, p, n, orbits, tol=1e-9):
+    """Minimal periods (M,) of period-n points (k, p) (M,) (n (M,) ints),
+    point j on tables[tix[j]], from one call of the orbit provider."""
     from ..orbits.periodic import wrap
-    orb = iterate(table, k, p, n)
-    out = np.full(k.size, n, np.int64)
-    for q in range(n, 0, -1):  # smallest divisor wins (written last)
-        if n % q == 0:
-            dk = np.abs(wrap(orb.k[q] - k, table.perimeter))
-            ok = (dk < tol) & (np.abs(orb.p[q] - p) < tol)
-            out[ok] = q
+    out = n.copy()
+    if k.size == 0:
+        return out
+    K, Pp = orbits(tables, tix, k, p, int(n.max()))
+    per = np.array([t.perimeter for t in tables])[tix]
+    for q in range(int(n.max()), 0, -1):  # smallest divisor wins (written last)
+        dk = np.abs(wrap(K[q] - K[0], per))
+        ok = (n % q == 0) & (dk < tol) & (np.abs(Pp[q] - p) < tol)
+        out[ok] = q
     return out
+
+
+def reference_newton(tables, tix, k, p, n, max_iter: int = 30):
+    """Batch refiner with the numpy reference: :func:`newton_multi` per table
+    (all periods of a table in one vectorised call). Returns (k, p, converged)."""
+    k = np.asarray(k, float).copy(); p = np.asarray(p, float).copy()
+    conv = np.zeros(k.size, bool)
+    for t in np.unique(tix):
+        sel = np.flatnonzero(tix == t)
+        r = newton_multi(tables[t], k[sel], p[sel], n[sel], max_iter=max_iter)
+        k[sel], p[sel], conv[sel] = r.k, r.p, r.converged
+    return k, p, conv
 
 
 def diametrical_fraction(table, k, p, p_tol=0.05):
@@ -216,34 +231,51 @@ def _prepare(table, k, p, s):
     return dict(k=k, p=p, clusters=clusters, starts=starts, digit_sel=sel)
 
 
-def _refine(table, P, s, dn_list):
-    """Newton candidates and orbits of one table (P: _prepare's dict;
-    dn_list: near-returns (max_period,) of each cluster's centre)."""
-    from ..orbits.periodic import make_orbit, orbit_distance
-
-    k, p, clusters, starts = P["k"], P["p"], P["clusters"], P["starts"]
-    plan = []  # (cluster, period, start indices)
-    for ci, st in enumerate(starts):
+def _plan(P, s, dn_list):
+    """Newton candidates of one table: [(cluster, period, start indices)]."""
+    plan = []
+    for ci, st in enumerate(P["starts"]):
         dn = dn_list[ci]
         for n in (np.argsort(dn, kind="stable")[: s.n_candidates] + 1).tolist():
             plan.append((ci, int(n), st))
-    # one vectorised multi-period Newton call for every candidate of the table
-    res = {}
-    if plan:
-        sk = np.concatenate([k[st] for _, _, st in plan]); sp = np.concatenate([p[st] for _, _, st in plan])
-        nn = np.concatenate([np.full(st.size, n, np.int64) for _, n, st in plan])
-        r = newton_multi(table, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), nn, max_iter=s.newton_iter)
-        jump = _unit_dist(table, r.k, r.p, sk, sp)
-        ok = r.converged & (jump <= s.max_jump)
-        q = nn.copy()
-        for n in np.unique(nn[ok]):
-            sel = np.flatnonzero(ok & (nn == n))
-            q[sel] = _minimal_periods(table, r.k[sel], r.p[sel], int(n))
-        off = 0
+    return plan
+
+
+def _newton_batch(tables, preps, plans, s, orbits, refine):
+    """Refine every candidate of every table: one batch refiner call, one
+    orbit-provider call for the minimal periods. Returns per table a dict
+    (cluster, period) -> (k, p, ok, minimal period, jump)."""
+    tix, sk, sp, nn = [], [], [], []
+    for g, (P, plan) in enumerate(zip(preps, plans)):
+        for _, n, st in plan:
+            tix.append(np.full(st.size, g, np.int64)); nn.append(np.full(st.size, n, np.int64))
+            sk.append(P["k"][st]); sp.append(P["p"][st])
+    out = [dict() for _ in tables]
+    if not tix:
+        return out
+    tix, nn = np.concatenate(tix), np.concatenate(nn)
+    sk, sp = np.concatenate(sk), np.concatenate(sp)
+    rk, rp, conv = refine(tables, tix, sk, np.clip(sp, -1 + 1e-12, 1 - 1e-12), nn, max_iter=s.newton_iter)
+    per = np.array([t.perimeter for t in tables])[tix]
+    dk = (rk - sk + 0.5 * per) % per - 0.5 * per
+    jump = np.hypot(dk / per, (rp - sp) / 2.0)
+    ok = conv & (jump <= s.max_jump)
+    q = nn.copy()
+    sel = np.flatnonzero(ok)
+    q[sel] = _minimal_periods(tables, tix[sel], rk[sel], rp[sel], nn[sel], orbits)
+    off = 0
+    for g, plan in enumerate(plans):
         for ci, n, st in plan:
             sl = slice(off, off + st.size)
-            res[(ci, n)] = (r.k[sl], r.p[sl], ok[sl], q[sl], jump[sl])
+            out[g][(ci, n)] = (rk[sl], rp[sl], ok[sl], q[sl], jump[sl])
             off += st.size
+    return out
+
+
+def _assemble(table, plan, res, dn_list):
+    """Candidates and orbits of one table from its Newton results."""
+    from ..orbits.periodic import make_orbit, orbit_distance
+
     ev_c, ev_o, found = [], [], []
     for ci, n, st in plan:
         rk, rp, ok, q, jump = res[(ci, n)]
@@ -269,18 +301,22 @@ def _refine(table, P, s, dn_list):
     return ev_c, ev_o, found
 
 
-def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), lwd_infos=None, orbits=None):
+def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), lwd_infos=None, orbits=None,
+                  refine=None):
     """Verdicts for several tables from their final LWD walkers.
 
     tables: list of G Tables; walkers: list of G (k, p) pairs ((N_g,) each);
     lwd_infos: optional list of G dicts of LWD diagnostics; orbits: orbit
-    provider (module doc; default the numpy reference map). Returns the list
+    provider (module doc; default the numpy reference map); refine: batch
+    Newton ``refine(tables, tix, k, p, n, max_iter) -> (k, p, converged)``
+    (default :func:`reference_newton`). Returns the list
     of G verdict dicts (module doc). A table's verdict does not depend on
     the other tables of the batch.
     """
     s = settings
     G = len(tables)
     orbits = orbits or reference_orbits
+    refine = refine or reference_newton
     lwd_infos = lwd_infos or [None] * G
     t0 = time.perf_counter()
     preps = [_prepare(t, k, p, s) for t, (k, p) in zip(tables, walkers)]
@@ -295,15 +331,24 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     n1 = max(s.max_period, 2 * s.digit_N)
     K1, P1 = orbits(tables, np.concatenate(tix), np.concatenate(ks), np.concatenate(ps), n1)
     t_orb = time.perf_counter() - t0
+    dns = []
+    for g, (table, P) in enumerate(zip(tables, preps)):
+        o, nc, nd = slots[g]
+        c_sl = slice(o, o + nc)
+        # the centres' near-returns: the centre's p is not clipped for d_n
+        cen = [st[0] for st in P["starts"]]
+        dn = _unit_dist(table, K1[1:s.max_period + 1, c_sl], P1[1:s.max_period + 1, c_sl], P["k"][cen], P["p"][cen])
+        dns.append([dn[:, i] for i in range(nc)])
+    plans = [_plan(P, s, dn) for P, dn in zip(preps, dns)]
+    tn = time.perf_counter()
+    newton_res = _newton_batch(tables, preps, plans, s, orbits, refine)
+    t_orb += time.perf_counter() - tn
     out, area_jobs = [], []
     for g, (table, P) in enumerate(zip(tables, preps)):
         tg = time.perf_counter()
         o, nc, nd = slots[g]
-        c_sl, d_sl = slice(o, o + nc), slice(o + nc, o + nc + nd)
-        # the centres' near-returns: the centre's p is not clipped for d_n
-        kc, pc = P["k"][[st[0] for st in P["starts"]]], P["p"][[st[0] for st in P["starts"]]]
-        dn = _unit_dist(table, K1[1:s.max_period + 1, c_sl], P1[1:s.max_period + 1, c_sl], kc, pc)
-        ev_c, ev_o, found = _refine(table, P, s, [dn[:, i] for i in range(nc)])
+        d_sl = slice(o + nc, o + nc + nd)
+        ev_c, ev_o, found = _assemble(table, plans[g], newton_res[g], dns[g])
         dig = birkhoff_digits(table, None, None, s.digit_N, orbit=_Orbit(K1[:, d_sl], P1[:, d_sl])) if nd \
             else np.zeros(0)
         ev = dict(lwd=dict(lwd_infos[g] or {}),
@@ -354,11 +399,12 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     return out
 
 
-def analyse_walkers(table, k, p, settings: DetectSettings = DetectSettings(), lwd_info=None, orbits=None):
+def analyse_walkers(table, k, p, settings: DetectSettings = DetectSettings(), lwd_info=None, orbits=None,
+                    refine=None):
     """Verdict for one table from its final LWD walkers (k, p) (N,).
 
     lwd_info: optional dict of LWD diagnostics (Lambda, ess_min, ...) copied
     into the evidence; orbits: orbit provider (default the numpy reference
     map). Returns the verdict dict (see module doc).
     """
-    return analyse_batch([table], [(k, p)], settings, [lwd_info], orbits)[0]
+    return analyse_batch([table], [(k, p)], settings, [lwd_info], orbits, refine)[0]

@@ -83,13 +83,15 @@ def analysis_stage(staged, detect: DetectSettings, backend: str, device=None):
     walkers (``staged`` = lwd_stage's result). Returns (verdicts, timing)."""
     pairs, tables, walkers, timing = staged
     t1 = time.perf_counter()
-    orbits = None
+    orbits = refine = None
     if backend == "opencl":  # the analysis orbits: eps = 0 launches on the same device
         from .engine_orbits import engine_orbits
         from .lwd_source import engine_for
-        orbits = engine_orbits(engine_for(device))
+        from .engine_newton import engine_newton
+        eng = engine_for(device)
+        orbits, refine = engine_orbits(eng), engine_newton(eng)
     out = analyse_batch(tables, [(w["k"], w["p"]) for w in walkers], detect,
-                        [w["info"] for w in walkers], orbits)
+                        [w["info"] for w in walkers], orbits, refine)
     t2 = time.perf_counter()
     timing = dict(timing, refine=t2 - t1, tables=len(tables))
     for v in out:

@@ -1,0 +1,119 @@
+"""Newton's method for periodic points of many tables at once, on the engine.
+
+``engine_newton(engine)`` returns ``refine(tables, tix, k, p, n, max_iter)``
+-> (k, p, converged), each (M,), for M starts (k, p) (M,), start j on ``tables[tix[j]]``
+with period n[j]. Each Newton iteration takes one eps = 0 engine launch per
+distinct period among the active points (all tables together), with two
+walkers per point carrying the tangent vectors S(x_0) e_1, S(x_0) e_2
+(normalised; S = :func:`pybill.dynamics.billiard_map.section_matrix`). The
+engine returns T^n(x_0) and, for each walker, the log-stretch A and the
+unit image v of its tangent vector under M = D_n ... D_1 (the paper's D,
+docs/engine.md), so
+
+    M S(x_0) e_j = |S(x_0) e_j| exp(A_j) v_j,
+    J = d(k_n, p_n)/d(k_0, p_0) = (-1)^n S(x_n)^-1 M S(x_0)
+
+(:func:`pybill.dynamics.billiard_map.birkhoff_jacobian` chained: the inner
+S factors cancel). The Newton step, damping and stopping rule are those of
+:func:`pybill.orbits.newton.newton`. The engine's map agrees with the
+reference to rounding, so the refined points agree with the reference
+Newton's to ~1e-13 (tested), but not bit for bit.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..dynamics.billiard_map import section_matrix
+from ..orbits.periodic import wrap
+
+__all__ = ["engine_newton", "engine_jacobian"]
+
+
+def _section(tables, tix, k, p):
+    S = np.empty((k.size, 2, 2))
+    for t in np.unique(tix):
+        sel = tix == t
+        S[sel] = section_matrix(tables[t], k[sel], p[sel])
+    return S
+
+
+def engine_jacobian(engine, tables, tix, k, p, n: int):
+    """(K_n, P_n, J): T^n of the starts (k, p) (M,) on tables[tix] and the
+    Jacobians J (M, 2, 2) = d(k_n, p_n)/d(k, p), by one engine launch."""
+    from ..engine import Population
+    tix = np.asarray(tix, np.int64)
+    M = k.size
+    used = np.unique(tix)
+    sub = [tables[t] for t in used]
+    loc = np.searchsorted(used, tix).astype(np.int32)
+    per = np.array([t.perimeter for t in tables])[tix]
+    k = np.mod(k, per)
+    S0 = _section(tables, tix, k, p)
+    cols = np.concatenate([S0[:, :, 0][:, None, :], S0[:, :, 1][:, None, :]], axis=1)  # (M, 2 cols, 2)
+    nrm = np.hypot(cols[..., 0], cols[..., 1])  # (M, 2)
+    v = (cols / nrm[..., None]).reshape(2 * M, 2)
+    pop = Population(engine, sub if len(sub) > 1 else sub[0], np.repeat(k, 2), np.repeat(p, 2), v=v,
+                     table_index=np.repeat(loc, 2) if len(sub) > 1 else None, eps=0.0, tangent=True)
+    A = pop.advance(int(n)).reshape(M, 2)
+    st = pop.to_host()
+    Kn, Pn = st.k[0::2], st.p[0::2]
+    V = st.v.reshape(M, 2, 2)  # (point, column j, component)
+    MS = np.transpose(V * (nrm * np.exp(A))[..., None], (0, 2, 1))  # (M, 2, 2): columns M S e_j
+    Sn = _section(tables, tix, Kn, Pn)
+    J = np.linalg.solve(Sn, MS) * (-1.0) ** int(n)
+    return Kn, Pn, J
+
+
+def engine_newton(engine):
+    """Batch refiner on ``engine`` (module doc)."""
+
+    def refine(tables, tix, k, p, n, max_iter: int = 30, tol: float = 1e-13):
+        tix = np.asarray(tix, np.int64)
+        n = np.asarray(n, np.int64)
+        per = np.array([t.perimeter for t in tables])[tix]
+        k = np.mod(np.asarray(k, float).copy(), per)
+        p = np.asarray(p, float).copy()
+        if np.any(np.abs(p) >= 1):
+            raise ValueError(f"p = cos(phi) must lie in (-1, 1), got {p[np.abs(p) >= 1][:3].tolist()}")
+        N = k.size
+        active = np.ones(N, bool)
+        res = np.full(N, np.inf)
+        for it in range(max_iter + 1):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            F = np.empty((idx.size, 2)); A = np.empty((idx.size, 2, 2))
+            for q in np.unique(n[idx]):
+                s = np.flatnonzero(n[idx] == q)
+                j = idx[s]
+                Kn, Pn, J = engine_jacobian(engine, tables, tix[j], k[j], p[j], int(q))
+                F[s, 0] = wrap(Kn - k[j], per[j])
+                F[s, 1] = Pn - p[j]
+                A[s] = J - np.eye(2)
+            r = np.max(np.abs(F), axis=1)
+            res[idx] = r
+            done = ~np.isfinite(r) | (r < tol)
+            active[idx[done]] = False
+            if it == max_iter:
+                break
+            go = idx[~done]
+            if go.size == 0:
+                break
+            A, F = A[~done], F[~done]
+            det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+            ok = np.isfinite(det) & (np.abs(det) > 1e-300)
+            dx = np.zeros_like(F)
+            dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
+            active[go[~ok]] = False
+            lam = np.ones(go.size)
+            for _ in range(30):
+                pn = p[go] + lam * dx[:, 1]
+                bad = np.abs(pn) >= 1
+                if not np.any(bad):
+                    break
+                lam[bad] *= 0.5
+            k[go] = np.mod(k[go] + lam * dx[:, 0], per[go])
+            p[go] = p[go] + lam * dx[:, 1]
+        return k, p, res < max(tol, 1e-11)
+
+    return refine
