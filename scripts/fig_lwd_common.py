@@ -19,7 +19,8 @@ QUICK = dict(walkers=300, steps=1000)
 
 
 def main(name, panels, walkers=1000, steps=10000, doc="", argv=None, paper=None):
-    """panels: list of (table, alpha, subtitle). Writes --out (default
+    """panels: list of (table, alpha, subtitle) or (table, alpha, subtitle, eps)
+    (a panel's own noise, overriding --eps). Writes --out (default
     figures/<name>.png) and the .npz next to it. ``paper``: (walkers, steps)
     of the paper's figure, so the title says when fewer were used."""
     ap = argparse.ArgumentParser(description=doc)
@@ -48,7 +49,10 @@ def main(name, panels, walkers=1000, steps=10000, doc="", argv=None, paper=None)
     eps = DEFAULT_EPS if a.eps is None else a.eps
     fig = Figure(figsize=(6.4 * len(panels), 4.4), constrained_layout=True)
     out = {}
-    for i, (table, alpha, sub) in enumerate(panels):
+    eps_all = eps
+    for i, panel in enumerate(panels):
+        table, alpha, sub = panel[:3]
+        eps = panel[3] if len(panel) > 3 else eps_all
         t0 = time.perf_counter()
         L = LWD(table, alpha, n_walkers=n_w, tau=a.tau, eps=eps, seed=a.seed, engine=eng)
         r = L.run(n_s // a.tau, progress_bar=False)
@@ -64,7 +68,7 @@ def main(name, panels, walkers=1000, steps=10000, doc="", argv=None, paper=None)
               f"{n_w} walkers x {n_s} collisions (tau={a.tau}, eps={eps:g}) in {dt:.1f} s", flush=True)
         out.update({f"Lambda_{i}": r.Lambda[0], f"ess_{i}": r.ess[:, 0], f"ancestors_{i}": r.ancestors[0],
                     f"history_k_{i}": r.history_k, f"history_p_{i}": r.history_p, f"alpha_{i}": alpha,
-                    f"table_{i}": np.array(table.name)})
+                    f"table_{i}": np.array(table.name), f"eps_{i}": eps})
     if paper is not None and (n_w, n_s) != tuple(paper):
         fig.suptitle(f"(paper: {paper[0]} walkers x {paper[1]} collisions; here {n_w} x {n_s})",
                      fontsize=8, color="0.35")
@@ -72,5 +76,5 @@ def main(name, panels, walkers=1000, steps=10000, doc="", argv=None, paper=None)
     with atomic_path(a.out) as tmp:
         fig.savefig(tmp, dpi=a.dpi, format="png")
     save_npz_atomic(os.path.splitext(a.out)[0] + ".npz", walkers=n_w, steps=n_s, tau=a.tau,
-                    eps=eps, seed=a.seed, **out)
+                    eps=eps_all, seed=a.seed, **out)
     print(a.out)

@@ -3,7 +3,8 @@ exist and are elliptic in the (b, c) plane, with the curve c0(b) = 2/(1-b).
 
 Each family is swept on a grid (b linear, c geometric) by
 pybill.orbits.regions.stability_region (Newton warm start along c, symmetric
-line search otherwise); shaded = elliptic (|s| < 2). The grid is coarse
+line search otherwise); shaded cell = elliptic (|s| < 2) at
+that grid point. The grid is coarse
 (the search is ~0.3-0.8 s per grid point on one core where the orbit does
 not exist), so the region edges are resolved to one grid cell.
 
@@ -47,8 +48,10 @@ def main(argv=None):
         cs = np.geomspace(c0_ + 0.01, c1, nc)
         reg = stability_region(code, bs, cs, n_scan=a.n_scan, show_progress=False)
         B, C = np.meshgrid(bs, cs, indexing="ij")
-        if reg.elliptic.any():
-            ax.contourf(B, C, reg.elliptic.astype(float), levels=[0.5, 1.5], colors=[col], alpha=0.45)
+        if reg.elliptic.any():  # one cell per grid point (no interpolation across the region edge)
+            from matplotlib.colors import ListedColormap
+            ax.pcolormesh(B, C, np.ma.masked_where(~reg.elliptic, np.ones(B.shape)), shading="nearest",
+                          cmap=ListedColormap([col]), alpha=0.45, linewidth=0)
         ax.plot(B[reg.elliptic], C[reg.elliptic], ".", color=col, ms=3)
         ax.plot([], [], color=col, lw=6, alpha=0.45, label=f"{' '.join(code)} elliptic")
         print(f"{code}: elliptic at {reg.elliptic.sum()} of {reg.elliptic.size} grid points "
@@ -57,6 +60,16 @@ def main(argv=None):
             e = cs[reg.elliptic[i]]
             if e.size:
                 print(f"   b = {b:.3f}: elliptic for c in [{e.min():.3f}, {e.max():.3f}]")
+    # the exact b r l r window at b = 0.4 (continuation in c, events by bisection)
+    from pybill.geometry import squash
+    from pybill.orbits import continue_in_c, find_symmetric, same_code
+    p4 = [o for o in find_symmetric(squash(0.4, 8.59), 4, n_scan=800) if same_code(o.code, "brlr")][0]
+    lo = [e.value for e in continue_in_c(p4, 0.4, 8.59, 6.0).events if e.type == "saddle-node"]
+    hi = [e.value for e in continue_in_c(p4, 0.4, 8.59, 9.2, follow_doubling=0).events if e.type == "period-doubling"]
+    if lo and hi:
+        ax.plot([0.4, 0.4], [lo[0], hi[0]], "-", color="navy", lw=2.5,
+                label=f"b r l r at b = 0.4 by continuation: {lo[0]:.3f} < c < {hi[0]:.3f}")
+        print(f"brlr at b = 0.4: elliptic for {lo[0]:.6f} < c < {hi[0]:.6f} (continuation)")
     bb = np.linspace(0, 0.94, 200)
     ax.plot(bb, 2 / (1 - bb), "k-", lw=1.2, label="$c_0(b) = 2/(1-b)$")
     ax.set_yscale("log"); ax.set_ylim(1, 30); ax.set_xlim(0, 1)

@@ -5,6 +5,7 @@ scripts/fig_*.py scripts (each takes --out and --quick), with a progress bar.
     python scripts/reproduce_paper.py --quick    # fast low-resolution pass (a few minutes)
     python scripts/reproduce_paper.py --only fig_bc,fig_parameter_space
     python scripts/reproduce_paper.py --list     # paper label -> script -> PNG(s)
+    python scripts/reproduce_paper.py --docs-img-only   # copy figures/*.png to docs/img (< 300 kB each)
 
 The paper's figures and the scripts that draw them are listed in FIGURES
 (one script may draw several figures: fig_orbits_doubling.py writes f:orbits,
@@ -53,6 +54,27 @@ def plan():
     return list(out.items())
 
 
+def to_docs_img(pngs, dest, limit=300_000):
+    """Copy each PNG to ``dest`` as a palette PNG (64 colours), halving the
+    size until it is under ``limit`` bytes; returns [(path, bytes)]."""
+    from PIL import Image
+    os.makedirs(dest, exist_ok=True)
+    out = []
+    for src in pngs:
+        im = Image.open(src).convert("RGB")
+        target = os.path.join(dest, os.path.basename(src))
+        while True:
+            q = im.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+            q.save(target + ".tmp", format="PNG", optimize=True)
+            n = os.path.getsize(target + ".tmp")
+            if n < limit or im.width < 400:
+                break
+            im = im.resize((int(im.width * 0.8), int(im.height * 0.8)), Image.LANCZOS)
+        os.replace(target + ".tmp", target)
+        out.append((target, n))
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fast low-resolution pass")
@@ -61,7 +83,19 @@ def main(argv=None):
     ap.add_argument("--only", default=None, help="comma list of script stems")
     ap.add_argument("--list", action="store_true", help="print label -> script -> PNG and exit")
     ap.add_argument("--timeout", type=float, default=None, help="seconds per script")
+    ap.add_argument("--docs-img", default=None, metavar="DIR",
+                    help="afterwards copy the figures' PNGs, small (< 300 kB), to DIR (e.g. docs/img)")
+    ap.add_argument("--docs-img-only", action="store_true",
+                    help="only copy the PNGs already in --out to docs/img (no script is run)")
     a = ap.parse_args(argv)
+    if a.docs_img_only:
+        pngs = [os.path.join(a.out, png) for _, outs in plan() for _, png in outs]
+        missing = [p for p in pngs if not os.path.exists(p)]
+        for p, n in to_docs_img([p for p in pngs if p not in missing], a.docs_img or os.path.join(ROOT, "docs", "img")):
+            print(f"{os.path.relpath(p, ROOT)}  {n / 1e3:.0f} kB")
+        for p in missing:
+            print(f"MISSING  {p}")
+        return 1 if missing else 0
     found = {os.path.splitext(os.path.basename(p))[0]: p
              for p in sorted(glob.glob(os.path.join(ROOT, "scripts", "fig_*.py")))}
     todo = plan()
@@ -109,6 +143,10 @@ def main(argv=None):
             bad += 1
             report.append(f"FAILED   {name} ({dt:.1f} s): " + " | ".join(tail))
     print("\n".join(report))
+    if a.docs_img:
+        pngs = [os.path.join(a.out, png) for _, outs in todo for _, png in outs]
+        for p, n in to_docs_img([p for p in pngs if os.path.exists(p)], a.docs_img):
+            print(f"{os.path.relpath(p, ROOT)}  {n / 1e3:.0f} kB")
     return 1 if bad else 0
 
 
