@@ -19,8 +19,9 @@ its missing rows are inserted.
 Executors.
 
 * local (default): one thread per local OpenCL device (all of them), each
-  with its own Engine; with the numpy backend, ``workers`` processes
-  (default 1) run batches in parallel.
+  with its own Engine; with a single device the LWD of batch i + 1 overlaps
+  the analysis of batch i (``pipeline``); with the numpy backend, ``workers``
+  processes (default 1) run batches in parallel.
 * Dask (``scheduler="tcp://host:8786"``): one task per batch on the
   cluster; each worker uses its own OpenCL device, chosen by the worker's
   name (``dask worker --name 0``, ``1``, ...; LocalCluster names them so) modulo
