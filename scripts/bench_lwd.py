@@ -19,8 +19,11 @@ import pybill as pb
 from pybill.lwd import LWD
 
 
+HISTORY = 100
+
+
 def one(tables, alpha, walkers, steps, tau, engine, label):
-    L = LWD(tables, alpha, n_walkers=walkers, tau=tau, engine=engine, history_len=100, seed=1)
+    L = LWD(tables, alpha, n_walkers=walkers, tau=tau, engine=engine, history_len=HISTORY, seed=1)
     L.population  # noqa: B018 -- build/upload outside the timing
     L.population.advance(1)  # compile + first launch outside the timing
     for k in L.timing:
@@ -33,7 +36,7 @@ def one(tables, alpha, walkers, steps, tau, engine, label):
     T = L.timing
     N = L.groups.N
     parts = " ".join(f"{k}={100 * v / wall:5.1f}%" for k, v in T.items())
-    print(f"{label:<28} N={N:>8} steps={steps:>6} tau={tau:>3}  {wall:8.2f} s  "
+    print(f"{label:<28} N={N:>8} steps={steps:>6} tau={tau:>3} hist={HISTORY:>3}  {wall:8.2f} s  "
           f"{N * steps / wall:10.3g} walker-collisions/s  {parts}  "
           f"python(resample+other)={100 * (T['resample'] + T['other']) / wall:5.1f}%  cpu={cpu:.2f} s",
           flush=True)
@@ -47,7 +50,11 @@ def main():
     ap.add_argument("--tau", type=int, nargs="*", default=None)
     ap.add_argument("--batched", type=int, default=0, help="number of tables (squash family) in one population")
     ap.add_argument("--device", default=None)
+    ap.add_argument("--history", type=int, default=100, help="history_len (recorded collisions per walker)")
+    ap.add_argument("--large-only", action="store_true", help="only the 1e6-walker runs")
     a = ap.parse_args()
+    global HISTORY
+    HISTORY = a.history
     from pybill.engine import Engine
     eng = Engine(device=a.device, precision="double")
     print("device:", getattr(eng, "device_name", None) or eng)
@@ -62,7 +69,7 @@ def main():
         for tau in a.tau or [1]:
             one(t, -1.0, a.walkers, a.steps or 1000, tau, eng, "squash(0.6,1.6) a=-1")
         return
-    for tau in (1, 10):
+    for tau in (() if a.large_only else (1, 10)):
         one(t, -1.0, 1000, 10000, tau, eng, "paper size a=-1")
     for tau in (1, 10):
         one(t, -1.0, 1_000_000, 100, tau, eng, "large a=-1")
