@@ -2,7 +2,11 @@
 measures of the chaotic components versus c, and the c where one dominant
 component splits. Prints a table; optional figure with --plot FILE.
 
-    python scripts/fig_orbits_components.py [--b 1] [--c 1.30 1.35 ...] [--steps 12000]
+    python scripts/fig_orbits_components.py [--b 1] [--c 1.30 1.35 ...] [--steps 12000] [--out FILE.png] [--quick]
+
+Not a figure of the paper (section 3.1 states the numbers only), so
+scripts/reproduce_paper.py does not run it. --quick: c in {1.3, 1.4, 1.5},
+40 orbits x 4000 collisions (a smoke pass; too short to place the split).
 """
 import argparse
 import time
@@ -13,7 +17,7 @@ from pybill.geometry import squash
 from pybill.orbits.components import chaotic_components
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--b", type=float, default=1.0)
     ap.add_argument("--c", type=float, nargs="+",
@@ -21,8 +25,11 @@ def main():
     ap.add_argument("--orbits", type=int, default=100)
     ap.add_argument("--steps", type=int, default=12000)
     ap.add_argument("--boxes", type=int, default=80)
-    ap.add_argument("--plot", default=None)
-    a = ap.parse_args()
+    ap.add_argument("--plot", "--out", dest="plot", default=None, help="figure file (optional)")
+    ap.add_argument("--quick", action="store_true", help="3 values of c, 40 orbits x 4000 collisions")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.c, a.orbits, a.steps = [1.3, 1.4, 1.5], 40, 4000
     rows = []
     print(f"b = {a.b}: {a.orbits} orbits x {a.steps} collisions, {a.boxes}x{a.boxes} boxes")
     print(f"{'c':>6} {'#comp':>5} {'largest':>8} {'others':>20} {'chaotic':>8} {'time s':>7}")
