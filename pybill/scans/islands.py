@@ -14,8 +14,8 @@ collisions, alpha = -1):
    ``max_period`` collisions; the near-returns d_n = |T^n x - x| (k wrapped,
    in units of (P, 2)) rank candidate periods n (smallest d_n first; the
    ``n_candidates`` best). Each candidate is refined by Newton with the exact
-   Jacobian (:func:`pybill.orbits.newton.newton`) from the centre and
-   ``n_starts - 1`` more walkers of the cluster, reduced to its minimal
+   Jacobian (at most ``newton_iter`` steps; a batch refiner, see below) from
+   the centre and ``n_starts - 1`` more walkers of the cluster, reduced to its minimal
    period, and classified by its trace s (paper's D, |s| < 2 - 1e-9 is
    elliptic, :mod:`pybill.orbits.periodic`). Orbits that converge farther than
    ``max_jump`` (unit-square distance) from their start are discarded: they
@@ -44,9 +44,13 @@ Batches (:func:`analyse_batch`): the noiseless orbits of steps 3, 4 and 6
 (:func:`reference_orbits`), or one eps = 0 engine launch per batch
 (:func:`pybill.scans.engine_orbits.engine_orbits`): two launches per batch
 (near-returns + digits; area orbits of the island tables). The analysis of
-the orbits is vectorised numpy; only Newton (grouped by period: one
-vectorised call per (table, period)) and the minimal period use the
-reference map, on the few cluster-centre starts.
+the orbits is vectorised numpy. Newton runs on every candidate of the batch
+at once through a *refiner* ``refine(tables, tix, k, p, n, max_iter) ->
+(k, p, converged)``: :func:`reference_newton` (numpy, one multi-period call
+per table, bit-identical to :func:`pybill.orbits.newton.newton`) or
+:func:`pybill.scans.engine_newton.engine_newton` (eps = 0 launches with
+tangent vectors, all tables together). The minimal periods come from the
+orbit provider; ``make_orbit`` (reference map) builds each distinct orbit.
 """
 from __future__ import annotations
 
@@ -322,10 +326,12 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     preps = [_prepare(t, k, p, s) for t, (k, p) in zip(tables, walkers)]
     # launch 1: every cluster centre (near-returns) and every digit walker
     tix, ks, ps, slots = [], [], [], []
+    off = 0
     for g, P in enumerate(preps):
         cen = np.array([st[0] for st in P["starts"]], np.int64)
         idx = np.concatenate([cen, P["digit_sel"]])
-        slots.append((len(ks) and sum(x.size for x in ks), cen.size, P["digit_sel"].size))
+        slots.append((off, cen.size, P["digit_sel"].size))  # (offset, centres, digit walkers)
+        off += idx.size
         ks.append(P["k"][idx]); ps.append(np.clip(P["p"][idx], -1 + 1e-12, 1 - 1e-12))
         tix.append(np.full(idx.size, g, np.int64))
     n1 = max(s.max_period, 2 * s.digit_N)
