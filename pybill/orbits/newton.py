@@ -33,19 +33,21 @@ def residual(table: Table, k, p, n: int):
     return F, d["J"] - np.eye(2), d
 
 
-def newton(table: Table, k, p, n: int, tol: float = 1e-13, max_iter: int = 30) -> NewtonResult:
-    """Refine arrays of guesses (k, p) (N,) to period-n points.
+def newton_iterate(residual_fn, k, p, perimeter, tol: float = 1e-13, max_iter: int = 30) -> NewtonResult:
+    """The Newton loop shared by every refiner (reference, multi-period, engine).
 
-    Stops a point once its max-norm residual is below ``tol`` (converged) or
-    after ``max_iter`` steps. p is kept in (-1, 1). Returns NewtonResult;
-    ``history`` lets callers check the quadratic convergence.
+    residual_fn(idx, k, p) -> (F (m, 2), J - I (m, 2, 2)) at the active points
+    ``idx`` (indices into the N starts), whose current values are k, p (m,).
+    perimeter: scalar or (N,) array (k is kept modulo it). Each step
+    x <- x - (J - I)^-1 F is halved until |p| < 1; a point stops once its
+    max-norm residual is below ``tol`` or is not finite, or after max_iter
+    steps. Returns NewtonResult (converged: residual < max(tol, 1e-11)).
     """
-    if int(n) < 1:
-        raise ValueError(f"period must be >= 1, got {n}")
-    k = np.mod(np.atleast_1d(np.asarray(k, float)).copy(), table.perimeter)
+    k = np.mod(np.atleast_1d(np.asarray(k, float)).copy(), perimeter)
     p = np.atleast_1d(np.asarray(p, float)).copy()
     if np.any(np.abs(p) >= 1):
         raise ValueError(f"p = cos(phi) must lie in (-1, 1), got {p[np.abs(p) >= 1][:3].tolist()}")
+    per = np.broadcast_to(np.asarray(perimeter, float), k.shape)
     N = k.size
     hist = np.full((max_iter + 1, N), np.nan)
     active = np.ones(N, bool)
@@ -54,7 +56,7 @@ def newton(table: Table, k, p, n: int, tol: float = 1e-13, max_iter: int = 30) -
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        F, A, _ = residual(table, k[idx], p[idx], n)
+        F, A = residual_fn(idx, k[idx], p[idx])
         r = np.max(np.abs(F), axis=1)
         hist[it, idx] = r
         res[idx] = r
@@ -67,18 +69,29 @@ def newton(table: Table, k, p, n: int, tol: float = 1e-13, max_iter: int = 30) -
             break
         A, F = A[~done], F[~done]
         det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        ok = np.abs(det) > 1e-300
+        ok = np.isfinite(det) & (np.abs(det) > 1e-300)
         dx = np.zeros_like(F)
         dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
         active[go[~ok]] = False
         lam = np.ones(go.size)
         for _ in range(30):
-            pn = p[go] + lam * dx[:, 1]
-            bad = np.abs(pn) >= 1
+            bad = np.abs(p[go] + lam * dx[:, 1]) >= 1
             if not np.any(bad):
                 break
             lam[bad] *= 0.5
-        k[go] = np.mod(k[go] + lam * dx[:, 0], table.perimeter)
+        k[go] = np.mod(k[go] + lam * dx[:, 0], per[go])
         p[go] = p[go] + lam * dx[:, 1]
-    converged = res < max(tol, 1e-11)
-    return NewtonResult(k, p, res, converged, hist)
+    return NewtonResult(k, p, res, res < max(tol, 1e-11), hist)
+
+
+def newton(table: Table, k, p, n: int, tol: float = 1e-13, max_iter: int = 30) -> NewtonResult:
+    """Refine arrays of guesses (k, p) (N,) to period-n points.
+
+    Stops a point once its max-norm residual is below ``tol`` (converged) or
+    after ``max_iter`` steps. p is kept in (-1, 1). Returns NewtonResult;
+    ``history`` lets callers check the quadratic convergence.
+    """
+    if int(n) < 1:
+        raise ValueError(f"period must be >= 1, got {n}")
+    return newton_iterate(lambda idx, kk, pp: residual(table, kk, pp, n)[:2], k, p, table.perimeter,
+                          tol, max_iter)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics.billiard_map import section_matrix
+from ..orbits.newton import newton_iterate
 from ..orbits.periodic import wrap
 
 __all__ = ["engine_newton", "engine_jacobian"]
@@ -71,49 +72,20 @@ def engine_newton(engine):
         tix = np.asarray(tix, np.int64)
         n = np.asarray(n, np.int64)
         per = np.array([t.perimeter for t in tables])[tix]
-        k = np.mod(np.asarray(k, float).copy(), per)
-        p = np.asarray(p, float).copy()
-        if np.any(np.abs(p) >= 1):
-            raise ValueError(f"p = cos(phi) must lie in (-1, 1), got {p[np.abs(p) >= 1][:3].tolist()}")
-        N = k.size
-        active = np.ones(N, bool)
-        res = np.full(N, np.inf)
-        for it in range(max_iter + 1):
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
-                break
-            F = np.empty((idx.size, 2)); A = np.empty((idx.size, 2, 2))
+
+        def residual(idx, kk, pp):
+            F = np.empty((idx.size, 2))
+            A = np.empty((idx.size, 2, 2))
             for q in np.unique(n[idx]):
                 s = np.flatnonzero(n[idx] == q)
                 j = idx[s]
-                Kn, Pn, J = engine_jacobian(engine, tables, tix[j], k[j], p[j], int(q))
-                F[s, 0] = wrap(Kn - k[j], per[j])
-                F[s, 1] = Pn - p[j]
+                Kn, Pn, J = engine_jacobian(engine, tables, tix[j], kk[s], pp[s], int(q))
+                F[s, 0] = wrap(Kn - kk[s], per[j])
+                F[s, 1] = Pn - pp[s]
                 A[s] = J - np.eye(2)
-            r = np.max(np.abs(F), axis=1)
-            res[idx] = r
-            done = ~np.isfinite(r) | (r < tol)
-            active[idx[done]] = False
-            if it == max_iter:
-                break
-            go = idx[~done]
-            if go.size == 0:
-                break
-            A, F = A[~done], F[~done]
-            det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-            ok = np.isfinite(det) & (np.abs(det) > 1e-300)
-            dx = np.zeros_like(F)
-            dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
-            active[go[~ok]] = False
-            lam = np.ones(go.size)
-            for _ in range(30):
-                pn = p[go] + lam * dx[:, 1]
-                bad = np.abs(pn) >= 1
-                if not np.any(bad):
-                    break
-                lam[bad] *= 0.5
-            k[go] = np.mod(k[go] + lam * dx[:, 0], per[go])
-            p[go] = p[go] + lam * dx[:, 1]
-        return k, p, res < max(tol, 1e-11)
+            return F, A
+
+        r = newton_iterate(residual, k, p, per, tol, max_iter)
+        return r.k, r.p, r.converged
 
     return refine

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics.billiard_map import billiard_map, birkhoff_jacobian
-from ..orbits.newton import NewtonResult
+from ..orbits.newton import NewtonResult, newton_iterate
 from ..orbits.periodic import wrap
 
 __all__ = ["newton_multi"]
@@ -43,45 +43,8 @@ def newton_multi(table, k, p, n, tol: float = 1e-13, max_iter: int = 30) -> Newt
     """Refine guesses (k, p) (M,) to points of periods n (M,) ints >= 1.
     Returns a NewtonResult (k, p, residual, converged (M,), history)."""
     n = np.asarray(n, np.int64)
-    k = np.mod(np.atleast_1d(np.asarray(k, float)).copy(), table.perimeter)
-    p = np.atleast_1d(np.asarray(p, float)).copy()
+    k = np.atleast_1d(np.asarray(k, float))
     if n.shape != k.shape or np.any(n < 1):
         raise ValueError(f"periods must be integers >= 1, one per point, got {n.tolist()[:10]}")
-    if np.any(np.abs(p) >= 1):
-        raise ValueError(f"p = cos(phi) must lie in (-1, 1), got {p[np.abs(p) >= 1][:3].tolist()}")
-    N = k.size
-    hist = np.full((max_iter + 1, N), np.nan)
-    active = np.ones(N, bool)
-    res = np.full(N, np.inf)
-    for it in range(max_iter + 1):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        F, A = _residual(table, k[idx], p[idx], n[idx])
-        r = np.max(np.abs(F), axis=1)
-        hist[it, idx] = r
-        res[idx] = r
-        done = ~np.isfinite(r) | (r < tol)
-        active[idx[done]] = False
-        if it == max_iter:
-            break
-        go = idx[~done]
-        if go.size == 0:
-            break
-        A, F = A[~done], F[~done]
-        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
-        ok = np.abs(det) > 1e-300
-        dx = np.zeros_like(F)
-        dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
-        active[go[~ok]] = False
-        lam = np.ones(go.size)
-        for _ in range(30):
-            pn = p[go] + lam * dx[:, 1]
-            bad = np.abs(pn) >= 1
-            if not np.any(bad):
-                break
-            lam[bad] *= 0.5
-        k[go] = np.mod(k[go] + lam * dx[:, 0], table.perimeter)
-        p[go] = p[go] + lam * dx[:, 1]
-    converged = res < max(tol, 1e-11)
-    return NewtonResult(k, p, res, converged, hist)
+    return newton_iterate(lambda idx, kk, pp: _residual(table, kk, pp, n[idx]), k, p, table.perimeter,
+                          tol, max_iter)
