@@ -177,16 +177,15 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 }
 
 /* One work item per new slot i: the walker old[src[i]] is copied into slot i
- * of the new buffers (phase point, tangent vector, table index and its
- * history column), and gets the fresh id id_base + i. */
+ * of the new buffers (phase point, tangent vector, table index), and gets
+ * the fresh id id_base + i. The history is not copied: the Population keeps
+ * the gather indices and composes them when the history is read (lazy
+ * history, pybill/engine/population.py). */
 __kernel void gather(__global const long *src, const uint nnew,
                      __global const real *k, __global const real *p, __global const real *v0,
                      __global const real *v1, __global const int *tidx,
                      __global real *k2, __global real *p2, __global real *v02, __global real *v12,
-                     __global int *tidx2, __global ulong *ids2, const ulong id_base,
-                     __global const real *hk, __global const real *hp,
-                     __global real *hk2, __global real *hp2, const uint hlen,
-                     const uint nold)
+                     __global int *tidx2, __global ulong *ids2, const ulong id_base)
 {
     const uint i = get_global_id(0);
     if (i >= nnew) return;
@@ -197,8 +196,4 @@ __kernel void gather(__global const long *src, const uint nnew,
     v12[i] = v1[j];
     tidx2[i] = tidx[j];
     ids2[i] = id_base + i;
-    for (uint r = 0; r < hlen; r++) {
-        hk2[(ulong)r * nnew + i] = hk[(ulong)r * nold + j];
-        hp2[(ulong)r * nnew + i] = hp[(ulong)r * nold + j];
-    }
 }

@@ -1,8 +1,10 @@
 """A population of walkers held on an OpenCL device.
 
 Memory per walker (double): k, p, v0, v1, logA (8 bytes each), table index
-(4), id (8) = 52 bytes, twice during ``gather`` (old and new buffers), plus
-2 * 8 * history_len for the history ring.
+(4), id (8) = 52 bytes, twice once ``gather`` has run (old and new buffers),
+plus 2 * 8 * history_len for the history ring (once: ``gather`` does not copy
+it), plus on the host at most 4 * history_len bytes of int32 gather maps
+(the lazy history, see ``_LazyHistory``).
 """
 from __future__ import annotations
 
@@ -184,10 +186,22 @@ class Population:
         b = {name: cl.Buffer(ctx, mf.READ_WRITE, npad * rs) for name in ("k", "p", "v0", "v1", "logA")}
         b["tidx"] = cl.Buffer(ctx, mf.READ_WRITE, npad * 4)
         b["ids"] = cl.Buffer(ctx, mf.READ_WRITE, npad * 8)
-        hsz = max(self.history_len * npad, 1) * rs
-        b["hk"] = cl.Buffer(ctx, mf.READ_WRITE, hsz)
-        b["hp"] = cl.Buffer(ctx, mf.READ_WRITE, hsz)
         return b
+
+    def _new_history(self, npad, rows=None):
+        """Allocate the history ring (history_len rows of npad slots) and fill
+        it with ``rows`` (history_len, npad) host array (default zeros)."""
+        import pyopencl as cl
+        ctx, dt = self.engine.context, self.engine.dtype
+        H = self.history_len
+        self._hist_npad = npad
+        if not H:
+            self._hist = {name: cl.Buffer(ctx, cl.mem_flags.READ_WRITE, dt.itemsize) for name in ("hk", "hp")}
+            return
+        self._hist = {}
+        for j, name in enumerate(("hk", "hp")):
+            a = np.zeros(H * npad, dt) if rows is None else np.ascontiguousarray(rows[j], dt).ravel()
+            self._hist[name] = cl.Buffer(ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
 
     def _alloc_and_fill(self, k, p, v, tix, ids):
         import pyopencl as cl
@@ -211,10 +225,8 @@ class Population:
                           ("v0", np.ascontiguousarray(vv[:, 0], dt)), ("v1", np.ascontiguousarray(vv[:, 1], dt)),
                           ("tidx", pad(tix, 0).astype(np.int32)), ("ids", ids_p)):
             cl.enqueue_copy(q, self._buf[name], np.ascontiguousarray(arr))
-        if self.history_len:
-            zero = np.zeros(self.history_len * npad, dt)
-            cl.enqueue_copy(q, self._buf["hk"], zero)
-            cl.enqueue_copy(q, self._buf["hp"], zero)
+        self._new_history(npad)
+        self._lazy = _LazyHistory(self.history_len)
 
     def _load_history(self, history):
         import pyopencl as cl
@@ -228,11 +240,12 @@ class Population:
             raise ValueError(f"history has {m} rows but at most min(history_len={H}, "
                              f"step // history_every={count}) fit")
         dt = self.engine.dtype
+        rows = np.arange(count - m, count) % H
         for name, a in (("hk", hk), ("hp", hp)):
             buf = np.zeros((H, self._npad), dt)
-            rows = np.arange(count - m, count) % H
             buf[rows, :n] = a
-            cl.enqueue_copy(self.engine.queue, self._buf[name], buf)
+            cl.enqueue_copy(self.engine.queue, self._hist[name], buf)
+        self._lazy.recorded(rows, self._lazy.gen)
 
     # ------------------------------------------------------------------- API
     def advance(self, steps: int):
@@ -259,10 +272,16 @@ class Population:
             knl(q, (gsize,), None if not self.local_size else (self.local_size,),
                 b["k"], b["p"], b["v0"], b["v1"], b["tidx"], b["ids"], b["logA"], self._pk, self._toff,
                 np.uint32(s), np.uint64(self.step), np.uint64(self.seed), dt.type(self.eps),
-                b["hk"], b["hp"], np.uint32(max(self.history_len, 1)), np.uint32(self.history_every),
-                np.uint32(nvec))
+                self._hist["hk"], self._hist["hp"], np.uint32(max(self.history_len, 1)),
+                np.uint32(self.history_every), np.uint32(nvec))
             self.step += s
             done += s
+        if self.history_len:
+            c0 = (self.step - steps) // self.history_every
+            c1 = self.step // self.history_every
+            if c1 > c0:  # rows recorded by this call, at the current generation
+                self._lazy.recorded(np.arange(max(c0, c1 - self.history_len), c1) % self.history_len,
+                                    self._lazy.gen)
         if not self.tangent:
             q.finish()
             return None
@@ -305,16 +324,24 @@ class Population:
         new = self._spare if (self._spare is not None and self._spare_npad == npad) else self._new_buffers(npad)
         base = self._next_id
         self._gather_knl(q, (npad,), None, src_b, np.uint32(npad),
-                                old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
-                                new["k"], new["p"], new["v0"], new["v1"], new["tidx"], new["ids"],
-                                np.uint64(base), old["hk"], old["hp"], new["hk"], new["hp"],
-                                np.uint32(self.history_len), np.uint32(self._npad))
+                         old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
+                         new["k"], new["p"], new["v0"], new["v1"], new["tidx"], new["ids"],
+                         np.uint64(base))
         if ids is not None:  # (in-order queue: after the kernel's ids)
             cl.enqueue_copy(q, new["ids"], ids)
         self._buf = new
         self._spare, self._spare_npad = old, self._npad
         self.n, self._npad = nn, npad
         self._next_id = max(base + nn, min(int(ids.max()) + 1, 2**63)) if ids is not None else base + nn
+        if self.history_len:
+            # lazy history: remember the indices, copy nothing
+            self._lazy.gathered(idx)
+            if npad != self._hist_npad:  # the ring's stride changes: rebuild it in the new slot order
+                hk, hp = self._composed_rows()
+                rows = np.zeros((2, self.history_len, npad))
+                rows[0, :, :nn], rows[1, :, :nn] = hk, hp
+                self._new_history(npad, rows)
+                self._lazy.materialized()
 
     def to_host(self) -> PopulationState:
         """Copy the population to the host (float64 arrays; see PopulationState)."""
@@ -330,10 +357,25 @@ class Population:
         return PopulationState(out["k"].astype(np.float64), out["p"].astype(np.float64), v,
                                out["tidx"].astype(np.int64), out["ids"], self.step)
 
+    def _composed_rows(self):
+        """All history_len ring rows (H, N) x 2, in the current slot order
+        (rows never recorded: whatever the ring holds, mapped the same way)."""
+        import pyopencl as cl
+        H, hn = self.history_len, self._hist_npad
+        dt = self.engine.dtype
+        raw = []
+        for name in ("hk", "hp"):
+            a = np.empty(H * hn, dt)
+            cl.enqueue_copy(self.engine.queue, a, self._hist[name])
+            raw.append(a.reshape(H, hn))
+        return self._lazy.compose(raw, np.arange(H), self.n)
+
     def history(self):
         """(hk, hp), each (m, N) float64: the last m <= history_len recorded
         phase points, oldest first (recorded after collisions history_every,
-        2 history_every, ...)."""
+        2 history_every, ...). Column i is the genealogical history of the
+        current walker i: its own points and, before its birth by ``gather``,
+        its ancestors' (composed here from the gather indices, vectorised)."""
         import pyopencl as cl
         H = self.history_len
         count = self.step // self.history_every
@@ -342,14 +384,15 @@ class Population:
             e = np.empty((0, self.n))
             return e, e.copy()
         dt = self.engine.dtype
-        res = []
+        hn = self._hist_npad
+        raw = []
         for name in ("hk", "hp"):
-            a = np.empty(H * self._npad, dt)
-            cl.enqueue_copy(self.engine.queue, a, self._buf[name])
-            a = a.reshape(H, self._npad)[:, : self.n]
-            rows = (np.arange(count - m, count)) % H
-            res.append(a[rows].astype(np.float64))
-        return res[0], res[1]
+            a = np.empty(H * hn, dt)
+            cl.enqueue_copy(self.engine.queue, a, self._hist[name])
+            raw.append(a.reshape(H, hn))
+        rows = np.arange(count - m, count) % H
+        hk, hp = self._lazy.compose(raw, rows, self.n)
+        return hk.astype(np.float64, copy=False), hp.astype(np.float64, copy=False)
 
     @property
     def ids(self) -> np.ndarray:
@@ -359,3 +402,83 @@ class Population:
     def __repr__(self):
         return (f"Population(n={self.n}, step={self.step}, eps={self.eps}, seed={self.seed}, "
                 f"engine={self.engine!r})")
+
+
+class _LazyHistory:
+    """Bookkeeping of the lazy history: which generation recorded each ring
+    row, and the gather maps needed to find, for a current slot, the slot its
+    ancestor had when a row was recorded.
+
+    Generation g is the population between gather g and gather g + 1 (g = 0
+    before the first gather). ``maps`` is a chain of (g_from, g_to, idx) with
+    idx (n_to,) int32: slot i of generation g_to descends from slot idx[i] of
+    generation g_from; consecutive entries link (g_to of one = g_from of the
+    next), the last ends at the current generation. Gathers between which no
+    row was recorded are composed into one entry at once, and entries older
+    than the oldest row in use are dropped, so there are at most
+    min(history_len, gathers) entries: <= 4 * N * history_len bytes."""
+
+    def __init__(self, H):
+        self.H = H
+        self.gen = 0
+        self.row_gen = np.full(H, -1, np.int64)  # generation that wrote each ring row (-1: none)
+        self.maps = []
+
+    def recorded(self, rows, gen):
+        self.row_gen[rows] = gen
+        self._prune()
+
+    def gathered(self, idx):
+        idx = np.asarray(idx)
+        g = self.gen
+        self.gen = g + 1
+        if not np.any(self.row_gen >= 0):
+            return  # nothing recorded that could need this map
+        if self.maps and self.maps[-1][1] == g and not np.any(self.row_gen == g):
+            g0, _, prev = self.maps[-1]  # no row of generation g: compose the two gathers
+            self.maps[-1] = (g0, g + 1, prev[idx])
+        else:
+            self.maps.append((g, g + 1, idx.astype(np.int32)))
+        self._prune()
+
+    def materialized(self):
+        """The ring was rewritten in the current slot order."""
+        self.row_gen[self.row_gen >= 0] = self.gen
+        self.maps = []
+
+    def _prune(self):
+        live = self.row_gen[self.row_gen >= 0]
+        if live.size == 0:
+            self.maps = []
+            return
+        lo = int(live.min())
+        while self.maps and self.maps[0][0] < lo:
+            self.maps.pop(0)
+
+    def compose(self, raw, rows, n):
+        """raw: two (H, stride) ring arrays; rows (m,) ring rows wanted, in
+        order. Returns two (m, n) arrays: row j, column i = ring row rows[j]
+        at the slot of current walker i's ancestor at its recording time.
+        One vectorised take per gather map and per row; no loop over walkers."""
+        rows = np.asarray(rows)
+        outs = [np.zeros((rows.size, n), a.dtype) for a in raw]  # never-recorded rows: 0
+        rg = self.row_gen[rows]
+        todo = rg >= 0
+        c = None  # None: identity (current generation)
+        gen = self.gen
+        for g_from, g_to, idx in [(gen, gen, None)] + self.maps[::-1]:
+            if idx is not None:
+                if g_to != gen:  # pragma: no cover - invariant of gathered()
+                    raise RuntimeError("lazy history: broken chain of gather maps")
+                c = idx if c is None else idx[c]
+                gen = g_from
+            sel = np.flatnonzero(todo & (rg == gen))
+            if sel.size:
+                for a, o in zip(raw, outs):
+                    o[sel] = a[rows[sel], :n] if c is None else a[rows[sel]][:, c]
+                todo[sel] = False
+            if not todo.any():
+                break
+        if todo.any():  # pragma: no cover - _prune keeps every map a live row needs
+            raise RuntimeError("lazy history: a recorded row is older than the gather maps")
+        return outs[0], outs[1]
