@@ -35,7 +35,10 @@ def register(sub):
     p.add_argument("--eps", type=float, default=d.eps, help=f"LWD noise amplitude (default {d.eps})")
     p.add_argument("--max-period", type=int, default=d.max_period,
                    help=f"longest period tried (default {d.max_period})")
-    p.add_argument("--batch", type=int, default=16, help="tables per device launch (default 16)")
+    p.add_argument("--batch", type=int, default=32,
+                   help="tables per device launch (default 32: the paper-size scan of docs/bench_scan.md "
+                        "was measured with it, faster than 16; results do not depend on it, every table "
+                        "is keyed alone)")
     p.add_argument("--backend", choices=("auto", "numpy", "opencl"), default="auto",
                    help="LWD backend: opencl engine, or the numpy reference bridge (default auto)")
     p.add_argument("--workers", type=int, default=1, help="local processes (numpy backend; default 1)")
