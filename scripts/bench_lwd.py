@@ -6,7 +6,9 @@ transfer of logA), numpy resampling, the device gather, and the rest.
     python scripts/bench_lwd.py --batched 64 --walkers 1000 --steps 200 --tau 10
 
 Prints one line per configuration: walkers, collisions, tau, total seconds,
-collisions*walkers per second, and the percentage of time in each part.
+collisions*walkers per second, and the percentage of time in each part
+(``final``: the final Result, i.e. reading back the walkers and composing the
+lazy history).
 """
 from __future__ import annotations
 
@@ -36,6 +38,8 @@ def one(tables, alpha, walkers, steps, tau, engine, label):
     T = L.timing
     N = L.groups.N
     parts = " ".join(f"{k}={100 * v / wall:5.1f}%" for k, v in T.items())
+    # the rest: the final Result (snapshot: walkers and the composed history read back)
+    parts += f" final={100 * (wall - sum(T.values())) / wall:5.1f}%"
     print(f"{label:<28} N={N:>8} steps={steps:>6} tau={tau:>3} hist={HISTORY:>3}  {wall:8.2f} s  "
           f"{N * steps / wall:10.3g} walker-collisions/s  {parts}  "
           f"python(resample+other)={100 * (T['resample'] + T['other']) / wall:5.1f}%  cpu={cpu:.2f} s",

@@ -8,6 +8,7 @@ it), plus on the host at most 4 * history_len bytes of int32 gather maps
 """
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import NamedTuple
 
@@ -360,15 +361,24 @@ class Population:
     def _composed_rows(self):
         """All history_len ring rows (H, N) x 2, in the current slot order
         (rows never recorded: whatever the ring holds, mapped the same way)."""
+        with self._mapped_history() as raw:
+            return self._lazy.compose(raw, np.arange(self.history_len), self.n)
+
+    @contextlib.contextmanager
+    def _mapped_history(self):
+        """The two history rings as (history_len, stride) host arrays, mapped
+        for reading (zero-copy on CPU devices) and unmapped on exit."""
         import pyopencl as cl
-        H, hn = self.history_len, self._hist_npad
-        dt = self.engine.dtype
-        raw = []
-        for name in ("hk", "hp"):
-            a = np.empty(H * hn, dt)
-            cl.enqueue_copy(self.engine.queue, a, self._hist[name])
-            raw.append(a.reshape(H, hn))
-        return self._lazy.compose(raw, np.arange(H), self.n)
+        q = self.engine.queue
+        shape = (self.history_len, self._hist_npad)
+        maps = [cl.enqueue_map_buffer(q, self._hist[name], cl.map_flags.READ, 0, shape, self.engine.dtype)[0]
+                for name in ("hk", "hp")]
+        try:
+            yield maps
+        finally:
+            for a in maps:
+                a.base.release(q)
+            q.finish()
 
     def history(self):
         """(hk, hp), each (m, N) float64: the last m <= history_len recorded
@@ -383,15 +393,9 @@ class Population:
         if m == 0:
             e = np.empty((0, self.n))
             return e, e.copy()
-        dt = self.engine.dtype
-        hn = self._hist_npad
-        raw = []
-        for name in ("hk", "hp"):
-            a = np.empty(H * hn, dt)
-            cl.enqueue_copy(self.engine.queue, a, self._hist[name])
-            raw.append(a.reshape(H, hn))
         rows = np.arange(count - m, count) % H
-        hk, hp = self._lazy.compose(raw, rows, self.n)
+        with self._mapped_history() as raw:
+            hk, hp = self._lazy.compose(raw, rows, self.n)
         return hk.astype(np.float64, copy=False), hp.astype(np.float64, copy=False)
 
     @property
@@ -474,8 +478,13 @@ class _LazyHistory:
                 gen = g_from
             sel = np.flatnonzero(todo & (rg == gen))
             if sel.size:
+                ci = None if c is None else c.astype(np.intp)  # (once per map, not per take)
                 for a, o in zip(raw, outs):
-                    o[sel] = a[rows[sel], :n] if c is None else a[rows[sel]][:, c]
+                    for j in sel:  # (a loop over rows; each row one vectorised take)
+                        if ci is None:
+                            o[j] = a[rows[j], :n]
+                        else:
+                            np.take(a[rows[j]], ci, out=o[j])
                 todo[sel] = False
             if not todo.any():
                 break
