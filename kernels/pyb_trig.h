@@ -60,4 +60,33 @@ PYB_INLINE realv pyb_sincos_half(realv x, realv *c)
     return s;
 }
 
+/* returns sin(x), stores cos(x) in *c; |x| <= pi/4 (the Box-Muller angle
+ * after its exact quadrant reduction, pyb_rng.h). Double: fdlibm's
+ * __kernel_sin / __kernel_cos minimax polynomials (degree 13 / 14, error
+ * below 2^-58 on [-pi/4, pi/4]), Horner with separately rounded operations:
+ * |error| < 3e-16 absolute, 6 + 6 steps instead of the 10 + 11 above.
+ * Float: the polynomial above. */
+PYB_INLINE realv pyb_sincos_quarter(realv x, realv *c)
+{
+#ifdef PYB_SINGLE
+    return pyb_sincos_half(x, c);
+#else
+    realv z = x * x;
+    realv s = z * (realv)1.58969099521155010221e-10 + (realv)-2.50507602534068634195e-08;
+    s = z * s + (realv)2.75573137070700676789e-06;
+    s = z * s + (realv)-1.98412698298579493134e-04;
+    s = z * s + (realv)8.33333333332248946124e-03;
+    s = z * s + (realv)-1.66666666666666324348e-01;
+    s = z * x * s + x;
+    realv k = z * (realv)-1.13596475577881948265e-11 + (realv)2.08757232129817482790e-09;
+    k = z * k + (realv)-2.75573143513906633035e-07;
+    k = z * k + (realv)2.48015872894767294178e-05;
+    k = z * k + (realv)-1.38888888888741095749e-03;
+    k = z * k + (realv)4.16666666666666019037e-02;
+    k = z * z * k + (RC(1.0) - RC(0.5) * z);
+    *c = k;
+    return s;
+#endif
+}
+
 #endif

@@ -68,7 +68,8 @@ typedef long8 bitsv;
  *      end logA += (e log 2 + log m) / 2;
  *   3. [PYB_NOISE] k += eps g1 wrapped mod the perimeter, p += eps g2
  *      reflected into (-1, 1) (test maps: both wrapped mod 1), with
- *      (g1, g2) ~ N(0, 1) from Philox keyed by (seed, id, collision number);
+ *      (g1, g2) ~ N(0, 1) from Philox keyed by (seed, id, collision number
+ *      >> 1), one Philox call per pair of collisions (pyb_rng.h);
  *   4. [PYB_HISTORY] every hevery-th collision (global count) the phase point
  *      goes to history row ((count / hevery) - 1) mod hlen. */
 __kernel void advance(__global real *k, __global real *p, __global real *v0g, __global real *v1g,
@@ -100,6 +101,7 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #endif
 #if PYB_NOISE
     ulongv id = VLOADUL(g, ids);
+    uintv r0, r1, r2, r3; /* Philox words of collision pair n >> 1 (pyb_rng.h) */
 #endif
     for (uint st = 0; st < nsteps; st++) {
         const ulong n = step0 + st;
@@ -123,8 +125,13 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
         m = FROM_BITS((bits & MANT_MASK) | HALF_BITS);
 #endif
 #if PYB_NOISE
+        /* one Philox call per pair of collisions (2m, 2m + 1): words r0, r1
+         * for the even one, r2, r3 for the odd one; a launch starting at an
+         * odd collision computes its pair first (the same bits as one launch) */
+        if (st == 0 || (n & 1) == 0)
+            pyb_philox_pair(seed, n >> 1, id, &r0, &r1, &r2, &r3);
         realv g1, g2;
-        pyb_gauss2(seed, n, id, &g1, &g2);
+        pyb_box_muller((n & 1) ? r2 : r0, (n & 1) ? r3 : r1, &g1, &g2);
 #if PYB_TESTMAP == 0
         /* k += eps g1 mod P; p += eps g2 folded (triangle wave) into [-1, 1] */
         K = K + eps * g1;

@@ -65,10 +65,10 @@ def test_kick_statistics(eng):
     assert abs(tail - 0.0026998) < 5 * np.sqrt(0.0027 / N)
 
 
-@pytest.mark.parametrize("width", [1, 8])
-def test_engine_applies_the_documented_kicks(width):
+@pytest.mark.parametrize("width,step", [(1, 0), (8, 0), (1, 1), (8, 1)])
+def test_engine_applies_the_documented_kicks(width, step):
     """One noisy step = the noiseless step + (eps g1 mod P, eps g2), with
-    (g1, g2) from Philox keyed by (seed, id, collision 0)."""
+    (g1, g2) of collision `step` (even: words r0, r1 of pair 0, odd: r2, r3)."""
     e = Engine(width=width)
     t = squash(0.4, 8.59)
     rng = np.random.default_rng(1)
@@ -77,12 +77,30 @@ def test_engine_applies_the_documented_kicks(width):
     p = rng.uniform(-0.9, 0.9, n)
     ids = rng.choice(2**40, n, replace=False).astype(np.uint64)
     eps, seed = 1e-4, 2024
-    pop = Population(e, t, k, p, eps=eps, seed=seed, ids=ids)
+    pop = Population(e, t, k, p, eps=eps, seed=seed, ids=ids, step=step)
     pop.advance(1)
     st = pop.to_host()
     ref = billiard_map(t, k, p)
-    _, _, g = rng_check(Engine(width=1), ids, seed, 0)
+    _, _, g = rng_check(Engine(width=1), ids, seed, step)
     dk = (st.k - ref.k + 0.5 * t.perimeter) % t.perimeter - 0.5 * t.perimeter
     assert np.abs(dk - eps * g[:, 0]).max() < 1e-12
     inside = np.abs(ref.p + eps * g[:, 1]) < 1
     assert np.abs((st.p - ref.p) - eps * g[:, 1])[inside].max() < 1e-12
+
+
+@pytest.mark.parametrize("n", [0, 1, 2**40 + 6, 2**40 + 7])
+def test_kicks_are_the_documented_box_muller_of_the_pair_words(eng, n):
+    """Collision n uses words (r0, r1) of Philox(counter n >> 1) if n is even,
+    (r2, r3) if odd: g1 = r cos(2 pi w1 2^-32), g2 = r sin(...), r =
+    sqrt(-2 log((w0 + 1) 2^-32)); numpy's libm sin/cos/log agree to 1e-14."""
+    ids = np.concatenate([np.arange(20_000, dtype=np.uint64), np.array([2**64 - 1], np.uint64)])
+    seed = 99
+    words, _, _ = rng_check(eng, ids, seed, n >> 1)
+    _, _, g = rng_check(eng, ids, seed, n)
+    w0, w1 = (words[:, 0], words[:, 1]) if n % 2 == 0 else (words[:, 2], words[:, 3])
+    r = np.sqrt(-2 * np.log((w0.astype(np.float64) + 1) * 2.0**-32))
+    ang = 2 * np.pi * w1.astype(np.float64) * 2.0**-32
+    assert np.abs(g[:, 0] - r * np.cos(ang)).max() < 1e-14
+    assert np.abs(g[:, 1] - r * np.sin(ang)).max() < 1e-14
+    # the angle covers all four quadrants and its wrap at w1 -> 2^32
+    assert np.unique(w1 >> 30).size == 4
