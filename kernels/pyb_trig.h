@@ -1,8 +1,8 @@
 /* pyb_trig.h -- sin and cos on [-pi/2, pi/2] without range reduction.
  *
  * Every angle the engine needs lies in that range: half the angle theta/2 of
- * a point on an arc (|theta| <= kap L/2 <= pi) and half the Box-Muller angle
- * pi (u2 - 1/2). Taylor polynomials to x^21 / x^22 (truncation below 2e-18 at
+ * a point on an arc (|theta| <= kap L/2 <= pi), and the Box-Muller angle
+ * after its exact quadrant reduction (|x| <= pi/4, pyb_sincos_quarter). Taylor polynomials to x^21 / x^22 (truncation below 2e-18 at
  * pi/2), evaluated by Horner with separately rounded IEEE multiplies and
  * adds (FP_CONTRACT OFF): the same bits on every conforming OpenCL device,
  * and a fraction of the cost of a library sincos with its range reduction
