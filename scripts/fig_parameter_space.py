@@ -10,7 +10,7 @@ continues where it stopped. Full: the paper's grid (b 0.05..0.95 step 0.05,
 c 1.5..49.5 step 0.5; 1000 walkers, 2000 collisions). --quick: b 0.1..0.9
 step 0.2, c in {1.5, 3, 6, 12, 24, 48}, 300 walkers, 600 collisions.
 --b/--c choose another grid (pybill scan syntax: A:B:STEP, a list, or a
-value) at the paper's LWD size, e.g. the medium grid of docs/figures.md:
+value) at the paper's LWD size, e.g. the medium grid of README.md:
 
     python scripts/fig_parameter_space.py --b 0.1:0.9:0.1 \
         --c 1.5,2,2.5,3,4,5,6,8,10,13,16,20,25,32,40,49 --out figures/fig_parameter_space.png

@@ -36,7 +36,7 @@ def register(sub):
     p.add_argument("--max-period", type=int, default=d.max_period,
                    help=f"longest period tried (default {d.max_period})")
     p.add_argument("--batch", type=int, default=32,
-                   help="tables per device launch (default 32: the paper-size scan of docs/bench_scan.md "
+                   help="tables per device launch (default 32: the paper-size scan of BENCHMARKS.md "
                         "was measured with it, faster than 16; results do not depend on it, every table "
                         "is keyed alone)")
     p.add_argument("--backend", choices=("auto", "numpy", "opencl"), default="auto",

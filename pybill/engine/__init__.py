@@ -1,5 +1,5 @@
 """The OpenCL walker engine: populations of noisy walkers and their tangent
-vectors, advanced in parallel on any OpenCL device (see docs/engine.md).
+vectors, advanced in parallel on any OpenCL device (see README.md).
 
     from pybill.engine import Engine, Population, TestMap, list_devices
 """

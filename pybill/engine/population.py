@@ -52,7 +52,7 @@ class Population:
     v: (N, 2) initial tangent vectors (dr, dv), normalised (default (1,1)/sqrt 2).
     ids: (N,) uint64 stable walker ids (default arange(N)); the noise of a
     walker at collision n is keyed by (seed, id, n). seed: int in [0, 2^64).
-    eps: noise strength >= 0 (0: deterministic map; see docs/engine.md).
+    eps: noise strength >= 0 (0: deterministic map; see README.md).
     history_len, history_every: keep the last history_len phase points
     recorded at every history_every-th collision. tangent: evolve tangent
     vectors (advance() then returns the log-stretch; False: returns None).

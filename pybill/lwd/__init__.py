@@ -1,6 +1,6 @@
 """Lyapunov-weighted dynamics: walker populations that find elliptic islands
 (alpha < 0) and the most chaotic regions (alpha > 0), with the large-deviation
-estimator Lambda(alpha). See docs/lwd.md."""
+estimator Lambda(alpha). See README.md."""
 from .backends import MemoryBackend, NpzBackend
 from .driver import DEFAULT_EPS, DEFAULT_HISTORY, LWD
 from .estimate import extrapolate_1_over_n, lambda_estimate

@@ -209,10 +209,10 @@ class LWD:
         pop = cls(eng, system, k, p, **kw)
         if step and "step" not in params:
             # pybill.engine keys the noise by (seed, id, pop.step): restarting
-            # the counter is all an exact resume needs (ids: see docs/lwd.md)
+            # the counter is all an exact resume needs (ids: see README.md)
             if not hasattr(pop, "step"):
                 raise ValueError("this engine's Population cannot restart at a given step: "
-                                 "exact resume impossible (see docs/lwd.md, Requests to the engine)")
+                                 "exact resume impossible (see README.md)")
             pop.step = int(step)
         self._resume_step = int(step)
         if history is not None and self.history_len:

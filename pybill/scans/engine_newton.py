@@ -8,7 +8,7 @@ walkers per point carrying the tangent vectors S(x_0) e_1, S(x_0) e_2
 (normalised; S = :func:`pybill.dynamics.billiard_map.section_matrix`). The
 engine returns T^n(x_0) and, for each walker, the log-stretch A and the
 unit image v of its tangent vector under M = D_n ... D_1 (the paper's D,
-docs/engine.md), so
+README.md), so
 
     M S(x_0) e_j = |S(x_0) e_j| exp(A_j) v_j,
     J = d(k_n, p_n)/d(k_0, p_0) = (-1)^n S(x_n)^-1 M S(x_0)

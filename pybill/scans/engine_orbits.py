@@ -6,7 +6,7 @@ a mixed-table eps = 0 Population (no tangent vectors) of the M starts
 (k, p) (M,), walker j on ``tables[tix[j]]``, advanced n collisions in one
 ``advance`` with an n-point history. K, P: (n + 1, M) float64, row 0 the
 start (k reduced modulo the perimeter), row i the point after collision i.
-The engine's map agrees with the numpy reference to rounding (docs/engine.md);
+The engine's map agrees with the numpy reference to rounding (README.md);
 chaotic orbits separate after a few dozen collisions, which the digit and
 area statistics do not see.
 """

@@ -78,7 +78,7 @@ class DetectSettings:
     collisions: int = 2000
     alpha: float = -1.0
     eps: float = 1e-3          # LWD noise: std eps*P on k, eps on p, per collision
-    clone_every: int = 10      # collisions between resamplings (tau; docs/scans.md)
+    clone_every: int = 10      # collisions between resamplings (tau; README.md)
     cells: int = 64            # clustering grid per axis
     min_cluster: int = 5       # smallest cluster kept (walkers)
     max_clusters: int = 6
