@@ -48,6 +48,26 @@ typedef struct {
     realv kap;   /* curvature of the piece hit */
 } pyb_hit;
 
+/* Flight from (x, y) along (dx, dy) to the circle of a piece of curvature kj
+ * (ikj = 1/kj), midpoint M = (Mxj, Myj), tangent (uxj, uyj): kap t^2 + 2 B t
+ * + C = 0 with B = kap y0.d - d.n, C = kap |y0|^2 - 2 y0.n (y0 = x - M, n =
+ * rot90(u) the inward normal), larger root in the cancellation-free form,
+ * t = inf if none (also NaN -> inf). Declares t and the hit point relative to
+ * M, (hx, hy). A macro, not a function, so that scalar (broadcast) piece data
+ * stay scalar; the full scan and the chord test use the very same expressions
+ * (same bits). */
+#define PYB_FLIGHT(kj, ikj, uxj, uyj, Mxj, Myj, t, hx, hy)                                  \
+    realv y0x = x - (Mxj), y0y = y - (Myj);                                                \
+    realv dn = -dx * (uyj) + dy * (uxj), y0n = -y0x * (uyj) + y0y * (uxj);                 \
+    realv B = (kj) * (y0x * dx + y0y * dy) - dn;                                           \
+    realv C = (kj) * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;                              \
+    realv disc = B * B - (kj) * C;                                                         \
+    realv sq = sqrt(VMAX(disc, RC(0.0)));                                                  \
+    realv t = (B > RC(0.0)) ? -C / (B + sq) : (((kj) > RC(0.0)) ? (-B + sq) * (ikj) : PYB_INF); \
+    t = ((disc >= RC(0.0)) & (t < PYB_INF)) ? t : PYB_INF;                                 \
+    realv tt_ = (t < PYB_INF) ? t : RC(0.0);                                               \
+    realv hx = y0x + tt_ * dx, hy = y0y + tt_ * dy
+
 /* All candidate pieces (the reference's rule): the smallest valid t wins,
  * else the corner fallback. Writes the winner's piece, t, (X, Y) = (cos,
  * sin) of its angle and y.u. */
@@ -62,17 +82,7 @@ PYB_INLINE void pyb_scan_all(const pieces *pc, intv i0, realv x, realv y, realv 
 #pragma unroll
     for (int j = 0; j < PYB_MAXP; j++) {
         preal kj = pc->kap[j], ikj = pc->invk[j], uxj = pc->ux[j], uyj = pc->uy[j];
-        realv y0x = x - pc->Mx[j], y0y = y - pc->My[j];
-        /* inward normal n = rot90(u) = (-uy, ux) */
-        realv dn = -dx * uyj + dy * uxj, y0n = -y0x * uyj + y0y * uxj;
-        realv B = kj * (y0x * dx + y0y * dy) - dn;
-        realv C = kj * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;
-        realv disc = B * B - kj * C;
-        realv sq = sqrt(VMAX(disc, RC(0.0)));
-        realv t = (B > RC(0.0)) ? -C / (B + sq) : ((kj > RC(0.0)) ? (-B + sq) * ikj : PYB_INF);
-        t = ((disc >= RC(0.0)) & (t < PYB_INF)) ? t : PYB_INF; /* also NaN -> inf */
-        realv tt = (t < PYB_INF) ? t : RC(0.0);
-        realv hx = y0x + tt * dx, hy = y0y + tt * dy;
+        PYB_FLIGHT(kj, ikj, uxj, uyj, pc->Mx[j], pc->My[j], t, hx, hy);
         realv yu = hx * uxj + hy * uyj, yn = -hx * uyj + hy * uxj;
         realv X = RC(1.0) - kj * yn, Y = kj * yu;
         realv margin = pc->hs[j] * X - pc->hc[j] * VABS(yu);
@@ -166,16 +176,7 @@ PYB_INLINE pyb_hit pyb_map_step(const pieces *pc, intv i0, realv s0, realv p)
     realv kj = selp(pc->kap, jc), ikj = selp(pc->invk, jc);
     realv uxj = selp(pc->ux, jc), uyj = selp(pc->uy, jc);
     realv hsj = selp(pc->hs, jc), hcj = selp(pc->hc, jc), hlfj = selp(pc->hlf, jc);
-    realv y0x = x - selp(pc->Mx, jc), y0y = y - selp(pc->My, jc);
-    realv dn = -dx * uyj + dy * uxj, y0n = -y0x * uyj + y0y * uxj;
-    realv B = kj * (y0x * dx + y0y * dy) - dn;
-    realv C = kj * (y0x * y0x + y0y * y0y) - RC(2.0) * y0n;
-    realv disc = B * B - kj * C;
-    realv sq = sqrt(VMAX(disc, RC(0.0)));
-    realv t = (B > RC(0.0)) ? -C / (B + sq) : ((kj > RC(0.0)) ? (-B + sq) * ikj : PYB_INF);
-    t = ((disc >= RC(0.0)) & (t < PYB_INF)) ? t : PYB_INF;
-    realv tt = (t < PYB_INF) ? t : RC(0.0);
-    realv hx = y0x + tt * dx, hy = y0y + tt * dy;
+    PYB_FLIGHT(kj, ikj, uxj, uyj, selp(pc->Mx, jc), selp(pc->My, jc), t, hx, hy);
     realv yu = hx * uxj + hy * uyj, yn = -hx * uyj + hy * uxj;
     realv X = RC(1.0) - kj * yn, Y = kj * yu;
     realv margin = hsj * X - hcj * VABS(yu);
