@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from pybill.dynamics import billiard_map, random_phase_points, tangent_matrix
+from pybill.dynamics import advance_tangent, billiard_map, random_phase_points
 from pybill.engine import Engine, Population, list_devices
 from pybill.geometry import squash
 
@@ -40,11 +40,8 @@ def timed(fn):
 def numpy_step(t, k, p, v, logs, rng, tangent, noise):
     st = billiard_map(t, k, p)
     if tangent:
-        D = tangent_matrix(st.tau, t.kappa[st.idx], st.p)
-        v = np.einsum("nij,nj->ni", D, v)
-        nv = np.hypot(v[:, 0], v[:, 1])
-        logs += np.log(nv)
-        v /= nv[:, None]
+        v, g = advance_tangent(t, st, v)
+        logs += g
     k, p = st.k, st.p
     if noise:
         g = rng.standard_normal((2, k.size))

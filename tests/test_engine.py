@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pybill.dynamics import billiard_map, birkhoff_jacobian, iterate, random_phase_points, tangent_matrix
+from pybill.dynamics import advance_tangent, billiard_map, birkhoff_jacobian, iterate, random_phase_points, tangent_matrix
 from pybill.engine import Engine, Population
 from pybill.geometry import circle, squash, stadium
 
@@ -117,11 +117,8 @@ def test_tangent_vector_and_log_stretch(eng):
     kk, pp = k.copy(), p.copy()
     for _ in range(n):
         s = billiard_map(t, kk, pp)
-        D = tangent_matrix(s.tau, t.kappa[s.idx], s.p)
-        w = np.einsum("nij,nj->ni", D, w)
-        nw = np.hypot(w[:, 0], w[:, 1])
-        logs += np.log(nw)
-        w /= nw[:, None]
+        w, g = advance_tangent(t, s, w)
+        logs += g
         kk, pp = s.k, s.p
     assert np.abs(la - logs).max() < 1e-9
     assert np.abs(st.v - w).max() < 1e-9
