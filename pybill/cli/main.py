@@ -52,6 +52,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("pybill: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `pybill info ... | head`: stop quietly
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
