@@ -183,12 +183,6 @@ def make_orbit(table: Table, k0: float, p0: float, period: int, near=None) -> Pe
     )
 
 
-def monodromy_trace_birkhoff(table: Table, k0, p0, period: int):
-    """(s, birkhoff trace) at arrays of points, computed both ways (for checks)."""
-    d = orbit_data(table, k0, p0, period)
-    return np.trace(d["M"], axis1=1, axis2=2), np.trace(d["J"], axis1=1, axis2=2)
-
-
 def orbit_distance(table: Table, a: PeriodicOrbit, b: PeriodicOrbit) -> float:
     """Distance between two orbits as point sets: max over a's points of the
     distance to the nearest point of b (k wrapped; inf for different periods)."""
