@@ -35,46 +35,7 @@
 #include "pyb_rng.h"
 #endif
 
-#ifdef PYB_SINGLE
-#if PYB_W == 1
-typedef int bitsv;
-#define AS_BITS(x) as_int(x)
-#define FROM_BITS(x) as_float(x)
-#else
-typedef int8 bitsv;
-#define AS_BITS(x) as_int8(x)
-#define FROM_BITS(x) as_float8(x)
-#endif
-#define MANT_BITS 23
-#define EXP_MASK 0xff
-#define MANT_MASK 0x007fffff
-#define HALF_BITS 0x3f000000
-#define EXP_BIAS_HALF 126
-#else
-#if PYB_W == 1
-typedef long bitsv;
-#define AS_BITS(x) as_long(x)
-#define FROM_BITS(x) as_double(x)
-#else
-typedef long8 bitsv;
-#define AS_BITS(x) as_long8(x)
-#define FROM_BITS(x) as_double8(x)
-#endif
-#define MANT_BITS 52
-#define EXP_MASK 0x7ffL
-#define MANT_MASK 0x000fffffffffffffL
-#define HALF_BITS 0x3fe0000000000000L
-#define EXP_BIAS_HALF 1022
-#endif
-
-/* m *= x with the binary exponent of m moved into e (m stays in [1/2, 1)) */
-#define PYB_MANTISSA(x)                                        \
-    {                                                          \
-        m *= (x);                                              \
-        bitsv bits = AS_BITS(m);                               \
-        e += ((bits >> MANT_BITS) & EXP_MASK) - EXP_BIAS_HALF; \
-        m = FROM_BITS((bits & MANT_MASK) | HALF_BITS);         \
-    }
+#include "pyb_bits.h"
 
 /* One work item advances PYB_W consecutive walkers by nsteps collisions
  * (global collision numbers step0 .. step0 + nsteps - 1). Per collision:
@@ -197,90 +158,19 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #endif
     uintv r0, r1, r2, r3; /* Philox words of collision pair n >> 1 (pyb_rng.h) */
 #endif
+#if PYB_HISTORY
+    /* the history counters, kept incrementally (no 64-bit division per
+     * collision): collision n is recorded when (n + 1) % hevery == 0, in row
+     * ((n + 1) / hevery - 1) % hlen; hr = (n + 1) % hevery, hrow that row */
+    uint hr = (uint)((step0 + 1) % hevery);
+    uint hrow = (uint)((((step0 + 1) / hevery) + hlen - 1) % hlen);
+#endif
     for (uint st = 0; st < nsteps; st++) {
         const ulong n = step0 + st;
-#if PYB_TESTMAP == 0
-        intv i0;
-        realv s0;
-        pyb_local(&pc, K, &i0, &s0);
-        pyb_hit h = pyb_map_step(&pc, i0, s0, Pp);
-#if PYB_TANGENT
-        realv n2 = pyb_tangent_step(&V0, &V1, h.tau, h.kap, h.p);
-#endif
-        K = pyb_k_of(&pc, h.j, h.s);
-        Pp = h.p;
-#else
-        realv n2 = pyb_testmap_step(&K, &Pp, &V0, &V1, pk, PYB_TANGENT);
-#endif
-#if PYB_TANGENT
-        PYB_MANTISSA(n2);
-#endif
-#if PYB_NOISE
-        /* one Philox call per pair of collisions (2m, 2m + 1): words r0, r1
-         * for the even one, r2, r3 for the odd one; a launch starting at an
-         * odd collision computes its pair first (the same bits as one launch) */
-        if (st == 0 || (n & 1) == 0)
-            pyb_philox_pair(seed, n >> 1, id, &r0, &r1, &r2, &r3);
-        realv g1, g2;
-        pyb_box_muller((n & 1) ? r2 : r0, (n & 1) ? r3 : r1, &g1, &g2);
-#if PYB_TESTMAP == 0
-        /* k += eps g1 mod P; p += eps g2 folded (triangle wave) into [-1, 1] */
-        K = K + eps * g1;
-        K = (K < RC(0.0)) ? K + pc.P : K;
-        K = (K >= pc.P) ? K - pc.P : K;
-        intv far = (K < RC(0.0)) | (K >= pc.P);
-        if (ANY(far)) { /* kicks beyond one perimeter (only those lanes change) */
-            realv Kr = K - pc.P * floor(K * pc.invP);
-            Kr = (Kr < RC(0.0)) ? Kr + pc.P : Kr;
-            Kr = (Kr >= pc.P) ? Kr - pc.P : Kr;
-            K = far ? Kr : K;
-        }
-        realv q = Pp + eps * g2;
-        intv out = VABS(q) > RC(1.0);
-        realv fs = RC(1.0); /* dp''/dp': -1 where the fold reflected p */
-        if (ANY(out)) {
-            realv r = q + RC(1.0);
-            r = r - RC(4.0) * floor(RC(0.25) * r);
-            intv up = r <= RC(2.0);
-            realv f = up ? r - RC(1.0) : RC(3.0) - r;
-            q = out ? f : q;
-            fs = (out & !up) ? RC(-1.0) : fs;
-        }
-        Pp = VCLAMP(q, -P_MAX, P_MAX);
-#if PYB_TANGENT
-        /* the tangent vector re-expressed at the kicked point (pyb_map.h:
-         * pyb_kick_tangent), with the curvature of the piece the kicked k
-         * lies on: piece h.j unless the kick crossed a joint (then as
-         * pyb_local) */
-        {
-            realv off = K - selp(pc.start, h.j);
-            off = (off < RC(0.0)) ? off + pc.P : off;
-            intv moved = !(off < selp(pc.L, h.j));
-            realv kap2 = h.kap;
-            if (ANY(moved)) {
-                intv i1;
-                realv s1;
-                pyb_local(&pc, K, &i1, &s1);
-                kap2 = moved ? selp(pc.kap, i1) : kap2;
-            }
-            realv nk = pyb_kick_tangent(&V0, &V1, h.kap, h.p, kap2, Pp, fs);
-            PYB_MANTISSA(nk);
-        }
-#endif
-#else
-        K = K + eps * g1;
-        Pp = Pp + eps * g2;
-        if (ANY((K < RC(0.0)) | (K >= RC(1.0)) | (Pp < RC(0.0)) | (Pp >= RC(1.0)))) {
-            K = K - floor(K);
-            Pp = Pp - floor(Pp);
-        }
-        K = (K >= RC(1.0)) ? K - RC(1.0) : K; /* rounding of K - floor(K) */
-        Pp = (Pp >= RC(1.0)) ? Pp - RC(1.0) : Pp;
-#endif
-#endif
+#include "pyb_collision.h" /* steps 1-3 below, on K, Pp, V0, V1, m, e */
 #if PYB_HISTORY
-        if (act && (n + 1) % hevery == 0) {
-            ulong row = ((n + 1) / hevery - 1) % hlen;
+        if (act && hr == 0) {
+            const ulong row = hrow;
 #if PYB_HMASK
             /* only the recorded slots (hmask[i] != 0) are written */
             if (hany) {
@@ -298,6 +188,10 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
             VSTORER(K, row * nvec + g, hk);
             VSTORER(Pp, row * nvec + g, hp);
 #endif
+        }
+        if (++hr == hevery) { /* the next collision's counters */
+            hr = 0;
+            hrow = (hrow + 1 == hlen) ? 0 : hrow + 1;
         }
 #endif
     }
