@@ -49,23 +49,30 @@ def test_file_holds_results_and_parameters(tmp_path):
     assert png.stat().st_size > 10000 and png.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch):
+@pytest.mark.parametrize("path", ["device-blocks", "per-block"])
+def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch, path):
+    """Interrupted inside block 37 (the last checkpoint, block 30, stays),
+    resumed: the uninterrupted run, bit for bit -- whole blocks on the device
+    (launches of <= 10 blocks, ending on the checkpoints) or block by block."""
+    if path == "per-block":
+        monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 0)
     full, cut = tmp_path / "full.npz", tmp_path / "cut.npz"
     assert main(ARGS + ["--out", str(full)]) == 0
-    real = driver.GroupUniforms
+    name = "block_uniforms" if path == "device-blocks" else "GroupUniforms"
+    real = getattr(driver, name)
     calls = {"n": 0}
 
-    def interrupt_at_37(*a, **kw):  # (inside block 37: the last checkpoint, block 30, stays)
+    def interrupt(*a, **kw):  # (the 4th launch, blocks 31-40, or block 37)
         calls["n"] += 1
-        if calls["n"] == 37:
+        if calls["n"] == (4 if path == "device-blocks" else 37):
             raise KeyboardInterrupt
         return real(*a, **kw)
 
-    monkeypatch.setattr(driver, "GroupUniforms", interrupt_at_37)
+    monkeypatch.setattr(driver, name, interrupt)
     assert main(ARGS + ["--out", str(cut)]) == 130
     z = _load(cut)
     assert int(z["block"]) == 30 and not bool(z["complete"]) and z["ess"].shape == (30, 1)
-    monkeypatch.setattr(driver, "GroupUniforms", real)
+    monkeypatch.setattr(driver, name, real)
     assert main(ARGS + ["--out", str(cut), "--resume"]) == 0
     a, b = _load(full), _load(cut)
     for key in ("Lambda", "k", "p", "v", "ids", "history_k", "history_p", "ess", "log_mean_w", "ancestors",

@@ -52,9 +52,12 @@ def test_keyed_resume_is_exact(eng, tmp_path):
     for i, _ in enumerate(part.sample(12)):
         if i == 7:
             break  # (sample writes a checkpoint when the caller stops)
+    # (whole blocks on the device: the launch in progress -- here up to the
+    # checkpoint at block 10 -- ends first; block by block: 8)
+    assert part._block in (8, 10)
     again = LWD(tabs, -1.0, backend=NpzBackend(path), resume=True, **kw)
-    assert again._block == 8
-    res = again.run(12, progress_bar=False)
+    assert again._block == part._block
+    res = again.run(20 - again._block, progress_bar=False)
     assert np.array_equal(res.k, ref.k) and np.array_equal(res.p, ref.p)
     assert np.array_equal(res.Lambda, ref.Lambda)
 

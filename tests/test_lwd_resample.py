@@ -106,6 +106,7 @@ def test_resampler_counts_are_floor_differences_exactly():
     a weight piled at the end (n C_i close to n) never gives a negative count."""
     from fractions import Fraction
     from pybill.lwd.resample import Resampler
+    from pybill.lwd.weights import wexp
 
     class FixedU:
         def __init__(self, u):
@@ -126,7 +127,7 @@ def test_resampler_counts_are_floor_differences_exactly():
         counts = np.bincount(r.indices, minlength=g.N)
         for grp in range(3):
             xs = x[grp * 50:(grp + 1) * 50]
-            w = np.exp(xs - xs.max())
+            w = wexp(xs - xs.max())  # (the weights of the definition: pybill.lwd.weights)
             tot = sum(Fraction(float(v)) for v in w)
             cum, prev, U = Fraction(0), 0, Fraction(u)
             for i in range(50):

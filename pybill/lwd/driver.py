@@ -57,9 +57,10 @@ from .. import __version__
 from ..util.progress import progress
 from .backends import MemoryBackend
 from .history import HISTORY_WALKERS, SampledHistory, history_slots
-from .keys import STREAM_INIT, GroupUniforms, KeyedIds, check_keys, generator, group_words
+from .keys import STREAM_INIT, GroupUniforms, KeyedIds, block_uniforms, check_keys, generator, group_words
 from .meta import check_resume, table_fingerprint
-from .resample import METHODS, Groups, Resampler, distinct_per_group, distinct_sorted_per_group, scale_into
+from .resample import (METHODS, Groups, Resampled, Resampler, block_stats, distinct_per_group,
+                       distinct_sorted_per_group, scale_into)
 from .state import Result, State
 
 #: default noise amplitude: after each collision k += EPS g1, p += EPS g2 (g
@@ -72,6 +73,12 @@ DEFAULT_HISTORY = 100
 #: history (16 bytes each; no per-block reads); above it the ring holds one
 #: block and the recorded walkers are read after each block
 RING_BUDGET = 4_000_000
+#: walkers per table up to which whole blocks run on the device, many per
+#: launch (``pybill.engine.lwd_kernels``; one work group per table)
+DEVICE_BLOCKS_MAX_WALKERS = 8192
+#: walker-collisions per launch of whole blocks (a few tenths of a second on
+#: one CPU core): blocks per launch = this // (N tau), at least 1
+DEVICE_BLOCKS_WORK = 1 << 24
 
 
 def _system_list(system):
@@ -197,6 +204,8 @@ class LWD:
         self._ck_block = -1  # block of the last checkpoint
         self._ck_time = time.monotonic()
         self._snap_cache = None  # (block, snapshot) read at that block
+        self._kern = None  # LWDKernels of the engine population (weights, whole blocks)
+        self._anc_count = None  # ancestors of a block run on the device (while it is recorded)
         if resume:
             self._resume()
 
@@ -324,7 +333,13 @@ class LWD:
         ``checkpoint_seconds``, and -- in a ``finally`` -- when it stops after
         a whole block: at the end (marked complete), at a ``break`` of the
         caller, or at an exception raised between blocks. An exception inside
-        a block leaves the last checkpoint as it was."""
+        a block leaves the last checkpoint as it was.
+
+        Small populations run whole blocks on the device, several per launch
+        (``_device_blocks``; the same numbers): their States come after the
+        launch, and a ``break`` takes effect at the end of the launch in
+        progress (its blocks are all stored; launches end on the multiples
+        of ``checkpoint_every``)."""
         n_blocks = _int("n_blocks", n_blocks, 0)
         pop = self.population
         if self.warmup is None:
@@ -341,11 +356,23 @@ class LWD:
         tracking = host_hist and hasattr(pop, "track")
         if tracking and getattr(pop, "_track", None) is None:
             pop.track(slots)  # (read with each advance, no extra sync)
+        kern = self._device_blocks(pop)  # whole blocks on the device, or None
+        wk = self._device_weights(pop) if kern is None else None  # else: the weights of each block there
+        weights = None if wk is None else (lambda mx: wk.weights(self.alpha, mx))
         whole = True  # the state is that of the end of a block
         done = 0
         try:
-            for _ in range(n_blocks):
+            while done < n_blocks:
                 whole = False
+                if kern is not None:  # whole blocks on the device, several per launch
+                    t0 = time.perf_counter()
+                    states = self._device_chunk(kern, self._chunk(n_blocks - done))
+                    T["advance"] += time.perf_counter() - t0
+                    done += len(states)
+                    whole = True
+                    self._maybe_checkpoint(done == n_blocks)
+                    yield from states
+                    continue
                 t0 = time.perf_counter()
                 A = pop.advance(self.tau, out=self._A) if self._A is not None else pop.advance(self.tau)
                 t1 = time.perf_counter()
@@ -353,7 +380,8 @@ class LWD:
                     self._hist.push(*(pop.tracked() if tracking else pop.history(slots)))
                 t2 = time.perf_counter()
                 scale_into(A, alpha_w, self._x)
-                r = self._resampler(self._x, GroupUniforms(self.seed, self._words, self.groups.sizes, self._block))
+                r = self._resampler(self._x, GroupUniforms(self.seed, self._words, self.groups.sizes, self._block),
+                                    weights=weights)
                 t3 = time.perf_counter()
                 if not r.identity:
                     # (no copy when nobody was cloned: walkers keep their ids/noise)
@@ -363,26 +391,97 @@ class LWD:
                     np.take(self._anc, r.indices, out=self._anc_spare)
                     self._anc, self._anc_spare = self._anc_spare, self._anc
                 t4 = time.perf_counter()
-                self._block += 1
-                self.backend.save_step(r.log_mean_w, r.ess, self.ancestors())
-                warm = self._block <= self.warmup
-                if not warm:
-                    self._lsum += r.log_mean_w
-                    self._nacc += 1
+                st = self._record(r.log_mean_w, r.ess)
                 whole = True
                 done += 1
-                if (self.checkpoint_every and self._block % self.checkpoint_every == 0) or (
-                        self.checkpoint_seconds and time.monotonic() - self._ck_time >= self.checkpoint_seconds):
-                    self.checkpoint(complete=done == n_blocks)
+                self._maybe_checkpoint(done == n_blocks)
                 T["advance"] += t1 - t0
                 T["history"] += t2 - t1
                 T["resample"] += t3 - t2
                 T["gather"] += t4 - t3
                 T["other"] += time.perf_counter() - t4
-                yield State(self._block, self._block * self.tau, r.log_mean_w, r.ess, self.Lambda(), warm)
+                yield st
         finally:
             if whole and self._ck_block != self._block:
                 self.checkpoint(complete=done == n_blocks)
+
+    def _record(self, log_mean_w, ess) -> State:
+        """Store one block's records ((G,) each), add it to Lambda after the
+        warm-up, and return its State."""
+        self._block += 1
+        self.backend.save_step(log_mean_w, ess, self.ancestors())
+        warm = self._block <= self.warmup
+        if not warm:
+            self._lsum += log_mean_w
+            self._nacc += 1
+        return State(self._block, self._block * self.tau, log_mean_w, ess, self.Lambda(), warm)
+
+    def _maybe_checkpoint(self, complete: bool) -> None:
+        if (self.checkpoint_every and self._block % self.checkpoint_every == 0) or (
+                self.checkpoint_seconds and time.monotonic() - self._ck_time >= self.checkpoint_seconds):
+            self.checkpoint(complete=complete)
+
+    def _device_weights(self, pop):
+        """LWDKernels for the weights of the per-block path (engine
+        populations), or None (a population without them)."""
+        try:
+            from ..engine.lwd_kernels import LWDKernels
+            from ..engine.population import Population
+        except ImportError:  # pragma: no cover - no OpenCL: no engine population either
+            return None
+        if not isinstance(pop, Population) or pop.engine.dtype != np.float64:
+            return None
+        if self._kern is None or self._kern.pop is not pop:
+            self._kern = LWDKernels(pop, self.groups.G, self.n_walkers)
+        return self._kern
+
+    def _device_blocks(self, pop):
+        """LWDKernels when whole blocks can run on the device (engine
+        population in double precision, systematic resampling, one table or
+        keyed tables, <= DEVICE_BLOCKS_MAX_WALKERS walkers per table, the
+        whole history in the engine's ring, one launch per block of the
+        per-block path), else None. The numbers are the same either way."""
+        from ..engine.population import MAX_WORK_PER_LAUNCH
+        if (self.method != "systematic" or self.n_walkers > DEVICE_BLOCKS_MAX_WALKERS
+                or (self.groups.G > 1 and self.group_keys is None)
+                or (self.history_len and not self._ring_history)
+                or self.groups.N * self.tau > MAX_WORK_PER_LAUNCH
+                or getattr(pop, "history_slots", None) is not None
+                or getattr(pop, "history_every", 1) != 1):
+            return None
+        return self._device_weights(pop)
+
+    def _chunk(self, left: int) -> int:
+        """Blocks of the next launch: DEVICE_BLOCKS_WORK // (N tau), no more
+        than ``left``, ending on a multiple of checkpoint_every."""
+        B = max(1, DEVICE_BLOCKS_WORK // (self.groups.N * self.tau))
+        if self.checkpoint_every:
+            B = min(B, self.checkpoint_every - self._block % self.checkpoint_every)
+        if self._keyed is not None:  # (counters that would pass 2^32: the per-block path says so)
+            room = int(((1 << 32) - int(self._keyed.counters.max())) // self.n_walkers)
+            B = min(B, max(room, 1))
+        return min(B, left)
+
+    def _device_chunk(self, kern, B: int) -> list:
+        """Run B blocks on the device (LWDKernels.blocks); store their records
+        as the per-block path does; return their States."""
+        G, n = self.groups.G, self.n_walkers
+        U = block_uniforms(self.seed, self._words, self._block, B)
+        if self._keyed is not None:
+            ctr, keyhi = self._keyed.counters, self._keyed.keys << np.uint64(32)
+        else:
+            ctr, keyhi = np.array([self._pop._next_id], np.uint64), np.zeros(1, np.uint64)
+        mx, s1, Q, flags, anc, ctr, self._anc = kern.blocks(B, self.tau, self.alpha, U, self._anc, ctr, keyhi)
+        if self._keyed is not None:
+            self._keyed.counters = ctr
+            self._keyed.ids = self._pop.to_host().ids
+        lm, ess = block_stats(mx, s1, Q, n, (flags & 1).astype(bool))  # (B, G): the per-block formula
+        states = []
+        for j in range(B):
+            self._anc_count = anc[j]
+            states.append(self._record(lm[j], ess[j]))
+        self._anc_count = None
+        return states
 
     def Lambda(self) -> np.ndarray:
         """(G,) current estimate of Lambda(alpha) per collision (nan if no
@@ -429,6 +528,8 @@ class LWD:
 
     def ancestors(self) -> np.ndarray:
         """(G,) number of distinct initial walkers with surviving descendants."""
+        if self._anc_count is not None:  # (counted on the device)
+            return np.asarray(self._anc_count, np.int64)
         if self.method == "systematic":  # (ancestors then sorted in each group: no scatter)
             return distinct_sorted_per_group(self._anc, self.groups.G)
         return distinct_per_group(self._anc, self.groups)

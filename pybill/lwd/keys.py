@@ -26,7 +26,7 @@ import hashlib
 
 import numpy as np
 
-__all__ = ["table_key", "check_keys", "group_words", "generator", "GroupUniforms", "KeyedIds",
+__all__ = ["table_key", "check_keys", "group_words", "generator", "GroupUniforms", "KeyedIds", "block_uniforms",
            "walker_ids", "STREAM_INIT", "STREAM_RESAMPLE", "STREAM_HISTORY"]
 
 #: stream words of the keyed generators (what the numbers are for)
@@ -94,6 +94,29 @@ class GroupUniforms:
         if size == N or size == (N,):
             return np.concatenate([self._gen(g).random(int(self.sizes[g])) for g in range(G)])
         raise ValueError(f"GroupUniforms: unsupported shape {size!r} for {G} groups of {N} walkers")
+
+
+def block_uniforms(seed: int, words, block0: int, B: int) -> np.ndarray:
+    """(B, G) float64: the systematic resampling uniform of blocks block0 ..
+    block0 + B - 1 and every group -- ``GroupUniforms(seed, words, sizes,
+    block).random(G)`` of each block, the same bits (tested), read from one
+    Philox bit generator per group whose counter is set for each block
+    (numpy's random() is the first 64-bit output >> 11, times 2^-53) instead
+    of building a Generator per block and group."""
+    out = np.empty((int(B), len(words)))
+    for g, word in enumerate(words):
+        bg = np.random.Philox(key=np.array([int(seed), int(word)], np.uint64),
+                              counter=np.zeros(4, np.uint64))
+        st = bg.state
+        raw = np.empty(int(B), np.uint64)
+        for j in range(int(B)):
+            st["state"]["counter"] = np.array([int(block0) + j, STREAM_RESAMPLE, 0, 0], np.uint64)
+            st["buffer_pos"] = 4  # (the next output: a fresh Philox block)
+            st["has_uint32"] = 0
+            bg.state = st
+            raw[j] = bg.random_raw()
+        out[:, g] = (raw >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return out
 
 
 def walker_ids(keys, counters, n: int) -> np.ndarray:

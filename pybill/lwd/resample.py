@@ -26,6 +26,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .weights import wexp
+
 METHODS = ("systematic", "multinomial")
 
 
@@ -73,6 +75,48 @@ class Resampled(NamedTuple):
     identity: bool
 
 
+def fixed_point_bits(n: int) -> int:
+    """K of the fixed-point sum of squared weights for groups of n walkers:
+    each w^2 <= 1 becomes floor(w^2 2^K), and n of them stay below 2^62."""
+    return 62 - (int(n) - 1).bit_length()
+
+
+def square_sums(w, K: int) -> np.ndarray:
+    """(G,) int64: sum over each row of w (G, n) of floor(w^2 2^K) (exact
+    integers, so any order of summation -- the device's -- gives the same)."""
+    q = np.multiply(w, w)
+    q *= 2.0 ** K
+    return q.astype(np.int64).sum(axis=-1)
+
+
+def block_stats(mx, s1, Q, n: int, flat):
+    """(log_mean_w, ess), each (G,) float64, of a block from the group
+    maxima mx, the sequential weight sums s1 (= the last cumulative weight;
+    ignored where flat), the fixed-point square sums Q (``square_sums``), the
+    group size n and the flat flags (all log-weights equal). The one formula
+    of every path (numpy, engine, whole blocks on the device):
+    log_mean_w = mx + log(s1 / n), ess = min(s1^2 / s2, n) with
+    s2 = Q 2^-K; flat groups: mx and n exactly."""
+    mx = np.asarray(mx, np.float64)
+    flat = np.asarray(flat, bool)
+    s1 = np.where(flat, float(n), s1)
+    log_mean_w = mx + np.log(s1 / n)
+    s2 = np.where(flat, 1.0, np.asarray(Q).astype(np.float64) * 2.0 ** -fixed_point_bits(n))
+    ess = np.where(flat, float(n), np.minimum(s1 * s1 / s2, float(n)))
+    return log_mean_w, ess
+
+
+class _Given:
+    """Uniforms handed out in the order a Resampler asks for them (the
+    per-group calls of ``resample`` for groups of unequal sizes)."""
+
+    def __init__(self, u):
+        self.u = u
+
+    def random(self, size):
+        return self.u
+
+
 def resample(logw, groups, rng, method: str = "systematic") -> Resampled:
     """Resample each group of walkers proportionally to exp(logw).
 
@@ -82,7 +126,9 @@ def resample(logw, groups, rng, method: str = "systematic") -> Resampled:
     method: "systematic" (one uniform per group, low variance; default) or
         "multinomial" (n_g independent uniforms per group).
 
-    A group whose log-weights are all equal keeps its walkers unchanged (the
+    The numbers are those of ``Resampler`` (the module doc); groups of
+    unequal sizes are resampled one by one with the same arithmetic. A
+    group whose log-weights are all equal keeps its walkers unchanged (the
     identity is then an exact resampling), so alpha = 0 is the plain noisy
     dynamics and its Lambda is exactly 0.
     """
@@ -97,48 +143,15 @@ def resample(logw, groups, rng, method: str = "systematic") -> Resampled:
         raise ValueError(f"log-weight of walker {bad} is {x[bad]} (not finite)")
     if g.uniform:
         return Resampler(g, method)(x, rng)
-    gid = g.gid
-    mx = np.maximum.reduceat(x, g.starts)
-    mn = np.minimum.reduceat(x, g.starts)
-    w = np.exp(x - mx[gid])  # in (0, 1], max exactly 1 in each group
-    s1 = np.add.reduceat(w, g.starts)
-    s2 = np.add.reduceat(w * w, g.starts)
-    # log mean = max + log(sum / n): exactly 0 when all x == 0 (sum == n exactly)
-    log_mean_w = mx + np.log(s1 / g.n)
-    flat = mx == mn
-    ess = np.where(flat, g.n, s1 * s1 / s2)
-    N = g.N
-    if np.all(flat):
-        return Resampled(np.arange(N, dtype=np.int64), log_mean_w, ess, True)
-    # cumulative weights inside each group, normalised to end exactly at 1
-    cs = np.cumsum(w)
-    last = g.ends - 1
-    base = np.empty(g.G)
-    base[0] = 0.0
-    base[1:] = cs[last[:-1]]
-    tot = cs[last] - base
-    c = (cs - base[gid]) / tot[gid]
-    c[last] = 1.0
-    if method == "systematic":
-        U = rng.random(g.G)
-        # E_i = number of children of walkers <= i (global), monotone, 0..N
-        E = np.floor(g.n[gid] * c + U[gid]).astype(np.int64)
-        np.clip(E, 0, g.sizes[gid], out=E)
-        E += g.starts[gid]
-        np.maximum.accumulate(E, out=E)
-        counts = np.diff(E, prepend=0)
-        idx = np.repeat(np.arange(N, dtype=np.int64), counts)
-    else:
-        key = gid + c  # group g's CDF runs over (g, g+1]
-        u = gid + rng.random(N)
-        idx = np.searchsorted(key, u, side="right")
-        np.minimum(idx, g.ends[gid] - 1, out=idx)  # rounding at a group's top
-        np.maximum(idx, g.starts[gid], out=idx)
-        idx = idx.astype(np.int64)
-    if np.any(flat):  # flat groups keep their walkers (exact identity there)
-        fw = flat[gid]
-        idx[fw] = np.arange(N)[fw]
-    return Resampled(idx, log_mean_w, ess, False)
+    U = rng.random(g.G) if method == "systematic" else rng.random(g.N)
+    parts = []
+    for i in range(g.G):
+        lo, hi = int(g.starts[i]), int(g.ends[i])
+        u = U[i:i + 1] if method == "systematic" else U[lo:hi]
+        parts.append(Resampler(Groups([hi - lo]), method)(x[lo:hi], _Given(u)))
+    idx = np.concatenate([r.indices + lo for r, lo in zip(parts, g.starts)])
+    return Resampled(idx, np.concatenate([r.log_mean_w for r in parts]), np.concatenate([r.ess for r in parts]),
+                     all(r.identity for r in parts))
 
 
 #: walkers from which ``Resampler`` splits its element-wise passes over two
@@ -172,6 +185,16 @@ def scale_into(a, alpha, out) -> np.ndarray:
     return out
 
 
+def numpy_weights(x2, mx):
+    """(w (G, n), Q (G,)): the weights wexp(x - mx) of log-weights x2 (G, n)
+    below their row maxima mx (G,), and their fixed-point square sums --
+    what an engine computes on the device (``weights=`` of ``Resampler``)."""
+    w = np.empty_like(x2)
+    d = np.subtract(x2, mx[:, None])
+    wexp(d.reshape(-1), w.reshape(-1))
+    return w, square_sums(w, fixed_point_bits(x2.shape[1]))
+
+
 class Resampler:
     """``resample`` for one run: equal-sized groups (G, n), buffers allocated
     once. ``Resampler(groups, method)(logw, rng)`` returns a ``Resampled``
@@ -180,11 +203,24 @@ class Resampler:
     arange (read-only by convention); with one group the indices live in a
     buffer of the Resampler, valid until its next call.
 
+    The arithmetic (the same on the device, kernels/lwd.cl): per group the
+    maximum mx and minimum of x; all equal: the identity. Else the weights
+    w_i = wexp(x_i - mx) (``pybill.lwd.weights``: the same bits in numpy and
+    OpenCL), their cumulative sums C_i in walker order (sequential), s1 =
+    C_last, and for the ESS the fixed-point square sum Q (``square_sums``).
+    Systematic: with one uniform U, walker i gets E_i - E_(i-1) children,
+    E_i = floor(C_i sc + U), sc = n / s1 (stepped down one ulp if s1 sc > n),
+    E_last = n; child j's parent is #{i: E_i <= j}. Every walker one child:
+    the identity too (ids and noise unchanged).
+
+    ``weights``: optional callable mx (G,) -> (w (G, n) or (N,), Q (G,)),
+    the weights computed elsewhere (an engine's device, from the same x);
+    default ``numpy_weights``.
+
     One group (G = 1, the CLI's runs) takes a leaner path with the same
     numbers: the element-wise passes split over two threads
-    (``PARALLEL_MIN``), and the parent indices from the floors E_i (the
-    children of walkers <= i) as cumsum(bincount(E))[j] = #{i: E_i <= j}
-    -- the same integers as np.repeat of their differences, in fewer passes."""
+    (``PARALLEL_MIN``), and the parent indices from the floors E_i as
+    cumsum(bincount(E))[j] = #{i: E_i <= j}."""
 
     def __init__(self, groups, method: str = "systematic"):
         if method not in METHODS:
@@ -195,85 +231,82 @@ class Resampler:
         self.g, self.method = g, method
         G, n = g.G, int(g.sizes[0])
         self.G, self.n = G, n
-        self._w = np.empty((G, n))
         self._c = np.empty((G, n))
         self._E = np.empty((G, n), np.int64)
         self._cnt = np.empty((G, n), np.int64)
         self._arange = np.arange(g.N, dtype=np.int64)
         self._idx = np.empty(g.N, np.int64) if G == 1 and method == "systematic" else None
 
-    def _one_group(self, x, rng) -> Resampled:
-        """Systematic resampling of one group: the numbers of the general
-        path (every element the same operations, the sums over the whole
-        array), in fewer passes."""
-        n = self.n
-        w, c, E = self._w.reshape(-1), self._c.reshape(-1), self._E.reshape(-1)
-        mx = x.max()
+    def _weights(self, x2, mx, weights):
+        if weights is None:
+            return numpy_weights(x2, mx)
+        w, Q = weights(mx)
+        return np.asarray(w, np.float64).reshape(self.G, self.n), np.asarray(Q, np.int64)
 
-        def weights(sl):
-            np.subtract(x[sl], mx, out=w[sl])
-            np.exp(w[sl], out=w[sl])
-        _halves(weights, n)
-        s1 = w.sum()
-        log_mean_w = np.array([mx + np.log(s1 / n)])
-        if s1 == n:  # every weight exactly 1: the identity is exact
-            return Resampled(self._arange, log_mean_w, np.array([float(n)]), True)
-        ess = s1 * s1 / np.einsum("ij,ij->i", self._w, self._w)
-        np.cumsum(w, out=c)
+    def _one_group(self, x, rng, weights) -> Resampled:
+        """Systematic resampling of one group: the numbers of the general
+        path, in fewer passes."""
+        n = self.n
+        c, E = self._c.reshape(-1), self._E.reshape(-1)
+        mx = x.max()
+        mxa = np.array([mx])
+        if x.min() == mx:  # all log-weights equal: the identity is exact
+            lm, ess = block_stats(mxa, np.array([float(n)]), np.zeros(1, np.int64), n, [True])
+            return Resampled(self._arange, lm, ess, True)
+        w, Q = self._weights(x.reshape(1, n), mxa, weights)
+        np.cumsum(w.reshape(-1), out=c)
+        s1 = c[-1]
+        log_mean_w, ess = block_stats(mxa, np.array([s1]), Q, n, [False])
         U = rng.random(1)
-        tot = np.array([c[-1]])
-        sc = n / tot
-        if tot[0] * sc[0] > n:  # (scale rounded up: step down, so that every n C_i <= n)
+        sc = n / s1
+        if s1 * sc > n:  # (scale rounded up: step down, so that every n C_i <= n)
             sc = np.nextafter(sc, 0.0)
-        sc, u = sc[0], U[0]
+        u = U[0]
 
         def floors(sl):
             np.multiply(c[sl], sc, out=c[sl])
             np.add(c[sl], u, out=c[sl])
             np.copyto(E[sl], c[sl], casting="unsafe")  # truncation = floor (c >= 0)
-        c[-1] = n  # (C_last = 1 exactly: its floor is n + floor(U) = n)
-        last = n + u
         _halves(floors, n - 1)
-        E[-1] = np.int64(last)
+        E[-1] = np.int64(n + u)  # (C_last sc = n exactly: its floor is n + floor(U) = n)
         D = np.bincount(E, minlength=n + 1)  # D[v] = walkers whose children end at slot v
         if D[0] == 0 and D.max() == 1:  # every walker one child: nothing to copy
             return Resampled(self._arange, log_mean_w, ess, True)
         idx = np.cumsum(D[:n], out=self._idx)
         return Resampled(idx, log_mean_w, ess, False)
 
-    def __call__(self, logw, rng) -> Resampled:
+    def __call__(self, logw, rng, weights=None) -> Resampled:
         G, n = self.G, self.n
         if self._idx is not None:
-            return self._one_group(np.asarray(logw, dtype=np.float64).reshape(-1), rng)
+            return self._one_group(np.asarray(logw, dtype=np.float64).reshape(-1), rng, weights)
         x2 = np.asarray(logw, dtype=np.float64).reshape(G, n)
         mx = x2.max(axis=1)
-        w = self._w
-        np.subtract(x2, mx[:, None], out=w)
-        np.exp(w, out=w)  # in (0, 1], max exactly 1 in each group
-        s1 = w.sum(axis=1)
-        log_mean_w = mx + np.log(s1 / n)  # exactly 0 when all x == 0
-        flat = s1 == n  # every weight exactly 1: the identity is exact
-        ess = np.where(flat, float(n), s1 * s1 / np.einsum("ij,ij->i", w, w))
+        flat = x2.min(axis=1) == mx
         if np.all(flat):
-            return Resampled(self._arange, log_mean_w, ess, True)
+            lm, ess = block_stats(mx, np.full(G, float(n)), np.zeros(G, np.int64), n, flat)
+            return Resampled(self._arange, lm, ess, True)
+        w, Q = self._weights(x2, mx, weights)
         c = np.cumsum(w, axis=1, out=self._c)
+        s1 = c[:, -1].copy()
+        log_mean_w, ess = block_stats(mx, s1, Q, n, flat)
         if self.method == "systematic":
             U = rng.random(G)
             # n C_i + U_g, C the group's CDF (C_last = 1 exactly); E_i = its
             # floor = children of walkers <= i; copy counts = differences
-            tot = c[:, -1].copy()
-            sc = n / tot
-            high = tot * sc > n  # (scale rounded up: step down, so that every n C_i <= n)
+            sc = n / np.where(flat, float(n), s1)
+            high = s1 * sc > n  # (scale rounded up: step down, so that every n C_i <= n)
             sc[high] = np.nextafter(sc[high], 0.0)
             c *= sc[:, None]
-            c[:, -1] = n
             c += U[:, None]
             E = self._E
             np.copyto(E, c, casting="unsafe")  # truncation = floor (c >= 0), E <= n
+            E[:, -1] = (n + U).astype(np.int64)
             cnt = self._cnt
             cnt[:, 0] = E[:, 0]
             np.subtract(E[:, 1:], E[:, :-1], out=cnt[:, 1:])
-            if not np.any(flat) and cnt.max() == 1:  # every walker one child: nothing to copy
+            if np.any(flat):
+                cnt[flat] = 1  # flat groups keep their walkers (exact identity there)
+            if cnt.max() == 1 and cnt.min() == 1:  # every walker one child: nothing to copy
                 return Resampled(self._arange, log_mean_w, ess, True)
             idx = np.repeat(self._arange, cnt.reshape(-1))
         else:
@@ -286,9 +319,9 @@ class Resampler:
             idx = np.searchsorted(key, (u.reshape(G, n) + off).ravel(), side="right")
             row0 = np.repeat(np.arange(G, dtype=np.int64) * n, n)
             idx = np.clip(idx, row0, row0 + n - 1).astype(np.int64)
-        if np.any(flat):
-            fw = np.repeat(flat, n)
-            idx[fw] = self._arange[fw]
+            if np.any(flat):
+                fw = np.repeat(flat, n)
+                idx[fw] = self._arange[fw]
         return Resampled(idx, log_mean_w, ess, False)
 
 

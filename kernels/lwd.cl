@@ -1,0 +1,272 @@
+/* lwd.cl -- Lyapunov-weighted dynamics on the device: the cloning weights
+ * of a block (lwd_weights), and whole blocks -- advance, weights,
+ * systematic resampling, copies -- for populations whose groups each fit one
+ * work group (lwd_blocks), many blocks per launch.
+ *
+ * The arithmetic is that of the numpy path, bit for bit (pybill/lwd/
+ * resample.py, Resampler): the same collision code (pyb_collision.h, as in
+ * walkers.cl), the same weights (pyb_weights.h: wexp), sequential
+ * cumulative sums in walker order, fixed-point square sums, the same floors.
+ * Build options: those of walkers.cl (PYB_W, PYB_TANGENT = 1, PYB_NOISE,
+ * PYB_HISTORY, PYB_TESTMAP, table layout); double precision weights.
+ */
+#include "pyb_real.h"
+#ifndef PYB_TESTMAP
+#define PYB_TESTMAP 0
+#endif
+#if PYB_TESTMAP == 0
+#include "pyb_map.h"
+#else
+#include "pyb_testmaps.h"
+#endif
+#if PYB_NOISE
+#include "pyb_rng.h"
+#endif
+#include "pyb_bits.h"
+#include "pyb_weights.h"
+
+/* walkers per work item of lwd_weights */
+#define PYB_WCHUNK 64
+
+/* One work item per chunk of <= PYB_WCHUNK consecutive walkers of one group
+ * (group g = item / cpg, chunk c = item % cpg; groups of n walkers): the
+ * log-weight x = alpha_g logA (as the host computes it), the weight
+ * w = wexp(x - mx_g) (mx_g the group's maximum of x, from the host), and
+ * the chunk's fixed-point square sum sum floor(w^2 2^K) (scale = 2^K). */
+__kernel void lwd_weights(__global const real *logA, __global const double *alpha, __global const double *mx,
+                          __global double *w, __global long *qpart, const uint n, const uint cpg,
+                          const double scale)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const uint item = get_global_id(0);
+    const uint g = item / cpg, c = item % cpg;
+    const ulong lo = (ulong)g * n + (ulong)c * PYB_WCHUNK;
+    const ulong end = (ulong)g * n + n;
+    const ulong hi = lo + PYB_WCHUNK < end ? lo + PYB_WCHUNK : end;
+    const double a = alpha[g], m = mx[g];
+    long q = 0;
+    for (ulong i = lo; i < hi; i++) {
+        const double x = a * (double)logA[i];
+        const double wi = pyb_wexp(x - m);
+        w[i] = wi;
+        q += (long)((wi * wi) * scale);
+    }
+    qpart[item] = q;
+}
+
+/* The resampling of one group by one work item (lwd_blocks, local id 0),
+ * as Resampler (resample.py): cumulative weights in place of the weights
+ * in x[0..n), the fixed-point square sum, the floors E_i = floor(C_i sc + u)
+ * and the parents src[j] = #{i: E_i <= j}. Returns 1 when every walker has
+ * one child (the identity). */
+inline int pyb_systematic(__global double *x, __global int *src, const uint n, const double u,
+                          const double scale, double *s1, long *Q)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    double c = 0.0;
+    long q = 0;
+    for (uint i = 0; i < n; i++) {
+        const double wi = x[i];
+        q += (long)((wi * wi) * scale);
+        c += wi;
+        x[i] = c;
+    }
+    *s1 = c;
+    *Q = q;
+    double sc = (double)n / c;
+    if (c * sc > (double)n) sc = nextafter(sc, 0.0);
+    int ident = 1;
+    uint e0 = 0;
+    for (uint i = 0; i < n; i++) {
+        const uint e1 = (i + 1 == n) ? n : (uint)((x[i] * sc) + u);
+        for (uint j = e0; j < e1; j++) src[j] = (int)i;
+        ident &= (e1 - e0 == 1);
+        e0 = e1;
+    }
+    return ident;
+}
+
+/* Whole LWD blocks. One work group per group g of nw walkers (slots g nw ..
+ * g nw + nw - 1); a work item advances lanes of PYB_W consecutive walkers of
+ * its group (vector chunks lid, lid + L, ...). Per block b:
+ *   1. every walker advances tau collisions (pyb_collision.h; history ring
+ *      row n % hlen at hk[row * hstride + slot]); x = alpha_g logA;
+ *   2. local id 0: the maximum and minimum of x; all equal: the identity;
+ *   3. all: x = wexp(x - max) (in place);
+ *   4. local id 0: pyb_systematic with the block's uniform U[b, g];
+ *   5. unless the identity: slot j becomes a copy of walker src[j] (set A
+ *      into set B or back: the sets alternate), with the fresh id
+ *      keyhi_g | (ctr_g + j) and its parent's ancestor; ctr_g += nw.
+ * Records per block and group: rec (mx, s1), recq (Q), reci (flags: 1 all
+ * equal, 2 identity; ancestors: distinct values of anc, which stay sorted).
+ * At the end the walkers are back in set A. */
+__kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0a, __global real *v1a,
+                         __global int *ta, __global ulong *ia, __global int *aa,
+                         __global real *kb, __global real *pb, __global real *v0b, __global real *v1b,
+                         __global int *tb, __global ulong *ib, __global int *ab,
+                         __global const real *pk, __global const int *toff,
+                         __global double *xg, __global int *srcg, __global const double *U,
+                         __global const double *alpha, __global double *rec, __global long *recq,
+                         __global int *reci, __global ulong *ctr, __global const ulong *keyhi,
+                         __global real *hk, __global real *hp, const uint hlen, const uint hstride,
+                         const uint nw, const uint G, const uint nblocks, const uint tau, const ulong step0,
+                         const ulong seed, const real eps, const double scale)
+{
+    const uint g = get_group_id(0), lid = get_local_id(0), L = get_local_size(0);
+    const uint base = g * nw;
+    const uint nch = (nw + PYB_W - 1) / PYB_W;
+    const uint rounds = (nch + L - 1) / L;
+    __global double *x = xg + base;
+    __global int *src = srcg + base;
+    __local double lmx;
+    __local int lflag, lanc;
+    const double a = alpha[g];
+    if (lid == 0) { /* ancestors at the start */
+        int d = 1;
+        for (uint j = 1; j < nw; j++) d += aa[base + j] != aa[base + j - 1];
+        lanc = d;
+    }
+    int par = 0; /* 0: the walkers are in set A, 1: in set B */
+    for (uint b = 0; b < nblocks; b++) {
+        __global real *K0 = par ? kb : ka, *P0 = par ? pb : pa, *A0 = par ? v0b : v0a, *B0 = par ? v1b : v1a;
+        __global int *T0 = par ? tb : ta, *N0 = par ? ab : aa;
+        __global ulong *I0 = par ? ib : ia;
+        const ulong step = step0 + (ulong)b * tau;
+        /* 1. advance (uniform control flow: every work item the same rounds) */
+        for (uint rd = 0; rd < rounds; rd++) {
+            const uint c = rd * L + lid;
+            real kl[PYB_W], pl[PYB_W], al[PYB_W], bl[PYB_W];
+            ulong il[PYB_W];
+            int tix[PYB_W];
+            for (int l = 0; l < PYB_W; l++) {
+                const uint j = c * PYB_W + l;
+                const int ok = j < nw; /* (other lanes: a dummy walker, nothing stored) */
+                kl[l] = ok ? K0[base + j] : RC(0.0);
+                pl[l] = ok ? P0[base + j] : RC(0.0);
+                al[l] = ok ? A0[base + j] : RC(0.70710678118654752);
+                bl[l] = ok ? B0[base + j] : RC(0.70710678118654752);
+                il[l] = ok ? I0[base + j] : 0;
+                tix[l] = T0[base + (ok ? j : 0)];
+            }
+            realv K = VLOADR(0, kl), Pp = VLOADR(0, pl), V0 = VLOADR(0, al), V1 = VLOADR(0, bl);
+#if PYB_TESTMAP == 0
+            pieces pc;
+            load_pieces(&pc, pk, toff, tix);
+#endif
+            realv m = RC(1.0);
+            bitsv e = (bitsv)0;
+#if PYB_NOISE
+            ulongv id = VLOADUL(0, il);
+            uintv r0, r1, r2, r3;
+#endif
+            for (uint st = 0; st < tau; st++) {
+                const ulong n = step + st;
+#include "pyb_collision.h"
+#if PYB_HISTORY
+                VSTORER(K, 0, kl);
+                VSTORER(Pp, 0, pl);
+                const ulong row = n % hlen;
+                for (int l = 0; l < PYB_W; l++) {
+                    const uint j = c * PYB_W + l;
+                    if (j < nw) {
+                        hk[row * hstride + base + j] = kl[l];
+                        hp[row * hstride + base + j] = pl[l];
+                    }
+                }
+#endif
+            }
+            realv la = RC(0.5) * (TO_REALV(e) * RC(0.69314718055994530942) + log(m));
+            VSTORER(K, 0, kl);
+            VSTORER(Pp, 0, pl);
+            VSTORER(V0, 0, al);
+            VSTORER(V1, 0, bl);
+            real ll[PYB_W];
+            VSTORER(la, 0, ll);
+            for (int l = 0; l < PYB_W; l++) {
+                const uint j = c * PYB_W + l;
+                if (j < nw) {
+                    K0[base + j] = kl[l];
+                    P0[base + j] = pl[l];
+                    A0[base + j] = al[l];
+                    B0[base + j] = bl[l];
+                    x[j] = a * (double)ll[l];
+                }
+            }
+        }
+        barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
+        /* 2. maximum and minimum */
+        if (lid == 0) {
+            double mx = x[0], mn = x[0];
+            for (uint j = 1; j < nw; j++) {
+                mx = fmax(mx, x[j]);
+                mn = fmin(mn, x[j]);
+            }
+            lmx = mx;
+            lflag = mn == mx;
+            rec[2 * (b * G + g)] = mx;
+        }
+        barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
+        int flags = lflag;
+        if (!flags) {
+            /* 3. the weights */
+            const double mx = lmx;
+            for (uint j = lid; j < nw; j += L) x[j] = pyb_wexp(x[j] - mx);
+            barrier(CLK_GLOBAL_MEM_FENCE);
+            /* 4. the resampling */
+            if (lid == 0) {
+                double s1;
+                long q;
+                const int ident = pyb_systematic(x, src, nw, U[b * G + g], scale, &s1, &q);
+                rec[2 * (b * G + g) + 1] = s1;
+                recq[b * G + g] = q;
+                lflag = ident ? 2 : 0;
+            }
+            barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
+            flags = lflag;
+        } else if (lid == 0) {
+            rec[2 * (b * G + g) + 1] = (double)nw;
+            recq[b * G + g] = 0;
+        }
+        if (!flags) {
+            /* 5. the copies, into the other set */
+            __global real *K1 = par ? ka : kb, *P1 = par ? pa : pb, *A1 = par ? v0a : v0b, *B1 = par ? v1a : v1b;
+            __global int *T1 = par ? ta : tb, *N1 = par ? aa : ab;
+            __global ulong *I1 = par ? ia : ib;
+            const ulong c0 = ctr[g], hi = keyhi[g];
+            for (uint j = lid; j < nw; j += L) {
+                const uint s = base + src[j];
+                K1[base + j] = K0[s];
+                P1[base + j] = P0[s];
+                A1[base + j] = A0[s];
+                B1[base + j] = B0[s];
+                T1[base + j] = T0[s];
+                N1[base + j] = N0[s];
+                I1[base + j] = hi | (c0 + j);
+            }
+            barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
+            if (lid == 0) {
+                ctr[g] = c0 + nw;
+                int d = 1;
+                for (uint j = 1; j < nw; j++) d += N1[base + j] != N1[base + j - 1];
+                lanc = d;
+            }
+            par ^= 1;
+        }
+        if (lid == 0) {
+            reci[2 * (b * G + g)] = flags == 0 ? 0 : (flags == 2 ? 2 : 3);
+            reci[2 * (b * G + g) + 1] = lanc;
+        }
+        barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
+    }
+    if (par) { /* back into set A */
+        for (uint j = lid; j < nw; j += L) {
+            ka[base + j] = kb[base + j];
+            pa[base + j] = pb[base + j];
+            v0a[base + j] = v0b[base + j];
+            v1a[base + j] = v1b[base + j];
+            ta[base + j] = tb[base + j];
+            ia[base + j] = ib[base + j];
+            aa[base + j] = ab[base + j];
+        }
+    }
+}

@@ -1,0 +1,154 @@
+"""The LWD kernels (kernels/lwd.cl) on the buffers of one engine Population.
+
+``LWDKernels(pop)`` gives the driver two things, both with the numbers of
+the numpy resampler (``pybill.lwd.resample.Resampler``) bit for bit:
+
+- ``weights(alpha, mx)``: the cloning weights of the block just advanced,
+  computed on the device from its log-stretch buffer (numpy's exp differs
+  from any device's in the last bit; ``pybill.lwd.weights`` is the one
+  definition) -- the per-block path of large populations;
+- ``blocks(...)``: whole blocks -- advance, weights, systematic resampling,
+  copies, ids, ancestry, records -- many per launch, one work group per
+  group of walkers: small populations (the paper's 10^3 walkers) are
+  otherwise bound by the latency of one launch and one read-back per block.
+
+Memory on the device: x and parents (12 bytes per walker), ancestors twice
+(8), per launch of B blocks 28 B G bytes of records and uniforms.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..lwd.resample import fixed_point_bits
+
+__all__ = ["LWDKernels", "WCHUNK"]
+
+#: walkers per work item of lwd_weights (PYB_WCHUNK of kernels/lwd.cl)
+WCHUNK = 64
+
+
+class LWDKernels:
+    """The LWD kernels for Population ``pop`` (an engine Population with
+    tangent vectors) of G groups of n walkers each (group g at slots
+    g n .. g n + n - 1)."""
+
+    def __init__(self, pop, G: int, n: int):
+        import pyopencl as cl
+        if not pop.tangent:
+            raise ValueError("LWD kernels need a population with tangent vectors")
+        if G * n != pop.n:
+            raise ValueError(f"{G} groups of {n} walkers do not make the population's {pop.n}")
+        self.pop, self.G, self.n = pop, int(G), int(n)
+        eng = pop.engine
+        defs = {k: v for k, v in pop._defines.items() if k not in ("PYB_GATHER", "PYB_HMASK")}
+        self._prg = eng.program("lwd.cl", **defs)
+        self._wknl = cl.Kernel(self._prg, "lwd_weights")
+        self._bknl = cl.Kernel(self._prg, "lwd_blocks")
+        ctx = eng.context
+        mf = cl.mem_flags
+        N = pop.n
+        self._cpg = (n + WCHUNK - 1) // WCHUNK
+        self._scale = float(2.0 ** fixed_point_bits(n))
+        self._w_host = np.empty(N)
+        self._q_host = np.empty(G * self._cpg, np.int64)
+        self._x = cl.Buffer(ctx, mf.READ_WRITE, N * 8)
+        self._q = cl.Buffer(ctx, mf.READ_WRITE, G * self._cpg * 8)
+        self._g8 = cl.Buffer(ctx, mf.READ_WRITE, G * 8)  # (alpha)
+        self._mx = cl.Buffer(ctx, mf.READ_WRITE, G * 8)
+        self._blk = None  # per-launch buffers of blocks(), sized for B blocks
+        self._B = 0
+
+    # ------------------------------------------------------------ weights
+    def weights(self, alpha, mx):
+        """(w (N,) float64, Q (G,) int64): w = wexp(alpha_g logA - mx_g) of
+        every walker of the last advance and its group's fixed-point square
+        sum (``resample.square_sums``). alpha, mx: (G,) float64. w is a
+        buffer of this object, valid until the next call."""
+        import pyopencl as cl
+        pop, q = self.pop, self.pop.engine.queue
+        cl.enqueue_copy(q, self._g8, np.ascontiguousarray(np.broadcast_to(alpha, (self.G,)), np.float64),
+                        is_blocking=False)
+        cl.enqueue_copy(q, self._mx, np.ascontiguousarray(mx, np.float64), is_blocking=False)
+        self._wknl(q, (self.G * self._cpg,), None, pop._buf["logA"], self._g8, self._mx, self._x, self._q,
+                   np.uint32(self.n), np.uint32(self._cpg), np.float64(self._scale))
+        cl.enqueue_copy(q, self._w_host, self._x, is_blocking=False)
+        cl.enqueue_copy(q, self._q_host, self._q)
+        return self._w_host, self._q_host.reshape(self.G, self._cpg).sum(axis=1)
+
+    # ------------------------------------------------------------- blocks
+    def _block_buffers(self, B):
+        import pyopencl as cl
+        if self._B >= B:
+            return
+        ctx, mf, G = self.pop.engine.context, cl.mem_flags, self.G
+        self._B = B
+        self._blk = {"U": cl.Buffer(ctx, mf.READ_ONLY, B * G * 8), "rec": cl.Buffer(ctx, mf.READ_WRITE, B * G * 16),
+                     "recq": cl.Buffer(ctx, mf.READ_WRITE, B * G * 8),
+                     "reci": cl.Buffer(ctx, mf.READ_WRITE, B * G * 8)}
+
+    def blocks(self, nblocks: int, tau: int, alpha, U, anc, counters, keyhi):
+        """Run ``nblocks`` blocks of ``tau`` collisions with the resampling
+        after each, on the device (lwd_blocks).
+
+        alpha: (G,) float64; U: (nblocks, G) float64, the systematic uniform
+        of each block and group; anc: (N,) int32 ancestors (replaced by the
+        new ones, in place); counters: (G,) uint64 id counters (ids of a
+        resampled group g: keyhi_g | (counter_g + j); then counter_g += n;
+        returned updated); keyhi: (G,) uint64 (key << 32, or 0).
+
+        Returns (mx, s1, Q, flags, ancestors, counters), the first five
+        (nblocks, G): flags bit 0 = all log-weights equal, bit 1 = the
+        identity (no copy). The population's walkers, ids, step and history
+        are those after the last block."""
+        import pyopencl as cl
+        pop, eng = self.pop, self.pop.engine
+        q, ctx, mf = eng.queue, eng.context, cl.mem_flags
+        G, n, B = self.G, self.n, int(nblocks)
+        pop._flush_gather()
+        self._block_buffers(B)
+        bb = self._blk
+        if pop._spare is None or pop._spare_npad != pop._npad:
+            pop._spare, pop._spare_npad = pop._new_buffers(pop._npad), pop._npad
+        a, s = pop._buf, pop._spare
+        anc = np.ascontiguousarray(anc, np.int32)
+        ab = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=anc)
+        ab2 = cl.Buffer(ctx, mf.READ_WRITE, anc.nbytes)
+        src = cl.Buffer(ctx, mf.READ_WRITE, max(pop.n, 1) * 4)
+        ctr = np.ascontiguousarray(counters, np.uint64).copy()
+        ctr_b = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=ctr)
+        key_b = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=np.ascontiguousarray(keyhi, np.uint64))
+        cl.enqueue_copy(q, bb["U"], np.ascontiguousarray(U, np.float64), is_blocking=False)
+        cl.enqueue_copy(q, self._g8, np.ascontiguousarray(np.broadcast_to(alpha, (G,)), np.float64),
+                        is_blocking=False)
+        h = pop._hist
+        nch = (n + eng.width - 1) // eng.width
+        knl = self._bknl
+        L = max(1, min(nch, knl.get_work_group_info(cl.kernel_work_group_info.WORK_GROUP_SIZE, eng.device), 256))
+        knl(q, (G * L,), (L,), a["k"], a["p"], a["v0"], a["v1"], a["tidx"], a["ids"], ab,
+            s["k"], s["p"], s["v0"], s["v1"], s["tidx"], s["ids"], ab2, pop._pk, pop._toff,
+            self._x, src, bb["U"], self._g8, bb["rec"], bb["recq"], bb["reci"], ctr_b, key_b,
+            h["hk"], h["hp"], np.uint32(max(pop.history_len, 1)), np.uint32(pop._hist_npad),
+            np.uint32(n), np.uint32(G), np.uint32(B), np.uint32(tau), np.uint64(pop.step),
+            np.uint64(pop.seed), eng.dtype.type(pop.eps), np.float64(self._scale))
+        rec = np.empty((B, G, 2))
+        recq = np.empty((B, G), np.int64)
+        reci = np.empty((B, G, 2), np.int32)
+        cl.enqueue_copy(q, rec, bb["rec"], is_blocking=False)
+        cl.enqueue_copy(q, recq, bb["recq"], is_blocking=False)
+        cl.enqueue_copy(q, reci, bb["reci"], is_blocking=False)
+        cl.enqueue_copy(q, anc, ab, is_blocking=False)
+        cl.enqueue_copy(q, ctr, ctr_b)
+        steps = B * tau
+        pop.step += steps
+        gathers = int(np.count_nonzero(reci[:, :, 0] == 0))
+        if pop.history_len:
+            H = pop.history_len
+            c1 = pop.step
+            lz = pop._lazy
+            lz.recorded(np.arange(max(c1 - steps, c1 - H), c1) % H, lz.gen)
+            if gathers:
+                lz.gen += 1
+                lz.materialized()
+        if gathers and not np.any(keyhi):
+            pop._next_id = int(ctr[0])
+        return rec[:, :, 0], rec[:, :, 1], recq, reci[:, :, 0], reci[:, :, 1], ctr, anc
