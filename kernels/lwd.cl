@@ -28,30 +28,62 @@
 /* walkers per work item of lwd_weights */
 #define PYB_WCHUNK 64
 
-/* One work item per chunk of <= PYB_WCHUNK consecutive walkers of one group
- * (group g = item / cpg, chunk c = item % cpg; groups of n walkers): the
- * log-weight x = alpha_g logA (as the host computes it), the weight
- * w = wexp(x - mx_g) (mx_g the group's maximum of x, from the host), and
- * the chunk's fixed-point square sum sum floor(w^2 2^K) (scale = 2^K). */
+/* double lanes of a work item (the weights are double in either precision) */
+#if PYB_W == 8
+typedef double8 dblv;
+typedef long8 lngv;
+#define PYB_WEXPV pyb_wexp8
+#define TO_DBLV(x) convert_double8(x)
+#define TO_LNGV(x) convert_long8(x)
+#define VSTORED(v, p) vstore8((v), 0, (p))
+#define LANESUM(v) ((v).s0 + (v).s1 + (v).s2 + (v).s3 + (v).s4 + (v).s5 + (v).s6 + (v).s7)
+#else
+typedef double dblv;
+typedef long lngv;
+#define PYB_WEXPV pyb_wexp
+#define TO_DBLV(x) ((double)(x))
+#define TO_LNGV(x) ((long)(x))
+#define VSTORED(v, p) (*(p) = (v))
+#define LANESUM(v) (v)
+#endif
+
+/* One work item per PYB_W consecutive walkers of one group, work groups of
+ * PYB_WCHUNK items (work group (g, c) = g cpg + c; the item's first walker
+ * g n + (c PYB_WCHUNK + lid) PYB_W): the log-weight x = alpha_g logA (as
+ * the host computes it), the weight w = wexp(x - mx_g) (mx_g: the group's
+ * maximum of x, from the host) and per work group the fixed-point square
+ * sum of floor(w^2 2^K) (scale = 2^K; integers: the same in any order). */
 __kernel void lwd_weights(__global const real *logA, __global const double *alpha, __global const double *mx,
                           __global double *w, __global long *qpart, const uint n, const uint cpg,
                           const double scale)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    const uint item = get_global_id(0);
-    const uint g = item / cpg, c = item % cpg;
-    const ulong lo = (ulong)g * n + (ulong)c * PYB_WCHUNK;
-    const ulong end = (ulong)g * n + n;
-    const ulong hi = lo + PYB_WCHUNK < end ? lo + PYB_WCHUNK : end;
+    __local long lq[PYB_WCHUNK];
+    const uint lid = get_local_id(0), wg = get_group_id(0);
+    const uint g = wg / cpg, c = wg % cpg;
+    const uint j0 = (c * PYB_WCHUNK + lid) * PYB_W;
+    const ulong i0 = (ulong)g * n + j0;
     const double a = alpha[g], m = mx[g];
     long q = 0;
-    for (ulong i = lo; i < hi; i++) {
-        const double x = a * (double)logA[i];
-        const double wi = pyb_wexp(x - m);
-        w[i] = wi;
-        q += (long)((wi * wi) * scale);
+    if (j0 + PYB_W <= n) { /* all lanes in the group */
+        const dblv wv = PYB_WEXPV(a * TO_DBLV(VLOADR(0, logA + i0)) - m);
+        VSTORED(wv, w + i0);
+        const lngv qv = TO_LNGV((wv * wv) * scale);
+        q = LANESUM(qv);
+    } else {
+        for (uint j = j0; j < n; j++) {
+            const double wi = pyb_wexp(a * (double)logA[(ulong)g * n + j] - m);
+            w[(ulong)g * n + j] = wi;
+            q += (long)((wi * wi) * scale);
+        }
     }
-    qpart[item] = q;
+    lq[lid] = q;
+    barrier(CLK_LOCAL_MEM_FENCE);
+    if (lid == 0) {
+        long t = 0;
+        for (int l = 0; l < PYB_WCHUNK; l++) t += lq[l];
+        qpart[wg] = t;
+    }
 }
 
 /* The resampling of one group by one work item (lwd_blocks, local id 0),
@@ -211,7 +243,7 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
             /* 3. the weights */
             const double mx = lmx;
             for (uint j = lid; j < nw; j += L) x[j] = pyb_wexp(x[j] - mx);
-            barrier(CLK_GLOBAL_MEM_FENCE);
+            barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
             /* 4. the resampling */
             if (lid == 0) {
                 double s1;

@@ -63,24 +63,49 @@ __constant double PYB_EXP_T[64] = {
 #define PYB_EXP_C6 0x1.6c16c16c16c17p-10
 #define PYB_EXP_CUT (-700.0)
 
+/* The weight body for one type: D a double type (double or double8), L the
+ * long type of the same width, CONV the conversion to L, GATHER(j) the table
+ * entries T[j]. For d < -700 the result is 0 (d clamped first: no out of
+ * range conversion). */
+#define PYB_WEXP_BODY(D, L, CONV, GATHER)                        \
+    {                                                            \
+        const D dc = fmax(d, (D)PYB_EXP_CUT);                    \
+        const D t = dc * PYB_EXP_INV;                            \
+        const D nf = floor(t + 0.5);                             \
+        const D r = (dc - nf * PYB_EXP_LHI) - nf * PYB_EXP_LLO;  \
+        D h = (D)PYB_EXP_C6;                                     \
+        h = h * r + PYB_EXP_C5;                                  \
+        h = h * r + PYB_EXP_C4;                                  \
+        h = h * r + PYB_EXP_C3;                                  \
+        h = h * r + 0.5;                                         \
+        const D q = (h * r) * r + r;                             \
+        const L ni = CONV(nf);                                   \
+        const L j = ni & 63; /* nf = 64 m + j, 0 <= j < 64 */    \
+        const D tj = GATHER(j);                                  \
+        /* times 2^m, m >= -1011 (exact: the ldexp of numpy) */  \
+        const D w = (tj + tj * q) * AS_D((((ni - j) / 64) + 1023) << 52); \
+        return (d < (D)PYB_EXP_CUT) ? (D)0.0 : w;                \
+    }
+
 /* w = exp(d) for d <= 0 (the weight of a walker whose log-weight is d below
  * the group's maximum), bit for bit as pybill.lwd.weights.wexp */
+#define AS_D as_double
+#define PYB_T1(j) PYB_EXP_T[j]
 inline double pyb_wexp(const double d)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    if (d < PYB_EXP_CUT) return 0.0;
-    const double t = d * PYB_EXP_INV;
-    const double nf = floor(t + 0.5);
-    const double r = (d - nf * PYB_EXP_LHI) - nf * PYB_EXP_LLO;
-    double h = PYB_EXP_C6;
-    h = h * r + PYB_EXP_C5;
-    h = h * r + PYB_EXP_C4;
-    h = h * r + PYB_EXP_C3;
-    h = h * r + 0.5;
-    const double q = (h * r) * r + r;
-    const long ni = (long)nf;
-    const long j = ni & 63; /* nf = 64 m + j, 0 <= j < 64 */
-    const double tj = PYB_EXP_T[j];
-    return ldexp(tj + tj * q, (int)((ni - j) / 64)); /* (= times 2^m, exact) */
+    PYB_WEXP_BODY(double, long, (long), PYB_T1)
 }
+#undef AS_D
+
+/* the same for 8 lanes (the same bits per lane) */
+#define AS_D as_double8
+#define PYB_T8(j) ((double8)(PYB_EXP_T[j.s0], PYB_EXP_T[j.s1], PYB_EXP_T[j.s2], PYB_EXP_T[j.s3], \
+                             PYB_EXP_T[j.s4], PYB_EXP_T[j.s5], PYB_EXP_T[j.s6], PYB_EXP_T[j.s7]))
+inline double8 pyb_wexp8(const double8 d)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    PYB_WEXP_BODY(double8, long8, convert_long8, PYB_T8)
+}
+#undef AS_D
 #endif

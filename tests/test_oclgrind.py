@@ -212,6 +212,25 @@ def case_lwd(make):
     return dict(Lambda=np.array(lam), hist_shape=np.array(np.shape(hist)), hist=hist)
 
 
+def case_lwd_paths(make):
+    """LWD on a billiard table through both device paths: whole blocks in one
+    launch (lwd_blocks) and block by block (advance, lwd_weights, gather)"""
+    import pybill.lwd.driver as driver
+    from pybill.geometry import squash
+    from pybill.lwd import LWD
+    out = {}
+    for name, most in (("blocks", driver.DEVICE_BLOCKS_MAX_WALKERS), ("per_block", 0)):
+        old, driver.DEVICE_BLOCKS_MAX_WALKERS = driver.DEVICE_BLOCKS_MAX_WALKERS, most
+        try:
+            r = LWD(squash(0.6, 1.6), -1.0, n_walkers=100, eps=1e-2, seed=4, tau=1, warmup=2, history_len=3,
+                    engine=make(1)).run(12, progress_bar=False)
+        finally:
+            driver.DEVICE_BLOCKS_MAX_WALKERS = old
+        for key in ("Lambda", "log_mean_w", "ess", "k", "p", "v", "history_k"):
+            out[f"{name}_{key}"] = np.asarray(getattr(r, key))
+    return out
+
+
 CASES = {name[5:]: fn for name, fn in dict(globals()).items() if name.startswith("case_")}
 
 
@@ -446,6 +465,15 @@ def test_lwd_resampling_path_on_oclgrind(grind):
     assert np.all(np.isfinite(lam))
     assert abs(lam.mean() - exact) < 0.05, lam
     assert tuple(r["hist_shape"]) == (4, 128) and np.all((r["hist"] >= 0) & (r["hist"] < 1))
+
+
+def test_lwd_device_paths_agree_on_oclgrind(grind):
+    """Whole blocks on the device and the block-by-block path give the same
+    bits on Oclgrind too, and neither reports a race or an invalid access."""
+    r = clean(grind, "lwd_paths")
+    for key in ("Lambda", "log_mean_w", "ess", "k", "p", "v", "history_k"):
+        assert np.array_equal(r[f"blocks_{key}"], r[f"per_block_{key}"]), key
+    assert np.all(np.isfinite(r["blocks_log_mean_w"])) and r["blocks_ess"].shape == (12, 1)
 
 
 def test_oclgrind_vector_select_bug(grind):

@@ -23,7 +23,8 @@ from ..lwd.resample import fixed_point_bits
 
 __all__ = ["LWDKernels", "WCHUNK"]
 
-#: walkers per work item of lwd_weights (PYB_WCHUNK of kernels/lwd.cl)
+#: work items (of PYB_W walkers each) per work group of lwd_weights
+#: (PYB_WCHUNK of kernels/lwd.cl)
 WCHUNK = 64
 
 
@@ -47,7 +48,7 @@ class LWDKernels:
         ctx = eng.context
         mf = cl.mem_flags
         N = pop.n
-        self._cpg = (n + WCHUNK - 1) // WCHUNK
+        self._cpg = (n + WCHUNK * eng.width - 1) // (WCHUNK * eng.width)  # work groups per group
         self._scale = float(2.0 ** fixed_point_bits(n))
         self._w_host = np.empty(N)
         self._q_host = np.empty(G * self._cpg, np.int64)
@@ -69,7 +70,7 @@ class LWDKernels:
         cl.enqueue_copy(q, self._g8, np.ascontiguousarray(np.broadcast_to(alpha, (self.G,)), np.float64),
                         is_blocking=False)
         cl.enqueue_copy(q, self._mx, np.ascontiguousarray(mx, np.float64), is_blocking=False)
-        self._wknl(q, (self.G * self._cpg,), None, pop._buf["logA"], self._g8, self._mx, self._x, self._q,
+        self._wknl(q, (self.G * self._cpg * WCHUNK,), (WCHUNK,), pop._buf["logA"], self._g8, self._mx, self._x, self._q,
                    np.uint32(self.n), np.uint32(self._cpg), np.float64(self._scale))
         cl.enqueue_copy(q, self._w_host, self._x, is_blocking=False)
         cl.enqueue_copy(q, self._q_host, self._q)

@@ -1,0 +1,163 @@
+"""LWD on the device (pybill.engine.lwd_kernels, kernels/lwd.cl): the
+weights, the block-by-block path and whole blocks per launch give the
+numbers of the numpy resampler, bit for bit.
+
+- ``wexp`` (pybill.lwd.weights) equals the OpenCL ``pyb_wexp`` and
+  ``pyb_wexp8`` bit for bit over the whole range, and numpy's exp to 1 ulp;
+- the device's weights and square sums equal ``numpy_weights``, so the
+  Resampler's indices are the same with either;
+- whole blocks per launch equal the block-by-block run (records, walkers,
+  tangent vectors, ids, history, ancestry, Lambda): one table and keyed
+  batches, alpha < 0, > 0 and 0, tau 1 and 3, group sizes that are not a
+  multiple of the lane width and groups larger than one round of a work
+  group, a test map.
+"""
+import numpy as np
+import pytest
+
+import pybill.lwd.driver as driver
+from pybill.engine import TestMap
+from pybill.geometry import squash
+from pybill.lwd import LWD, Groups, Resampler
+from pybill.lwd.keys import GroupUniforms, block_uniforms, group_words
+from pybill.lwd.resample import fixed_point_bits, numpy_weights, square_sums
+from pybill.lwd.weights import wexp
+from population_kit import engine
+
+RESULT_KEYS = ("Lambda", "log_mean_w", "ess", "ancestors", "k", "p", "v", "table_index", "history_k", "history_p")
+
+
+def _inputs():
+    rng = np.random.default_rng(0)
+    return np.concatenate([-rng.exponential(1.0, 40_000), -rng.exponential(300.0, 4000), -rng.random(4000) * 1e-9,
+                           [0.0, -0.0, -700.0, -700.0000001, -745.2, -1e300, -5e-324, -1e-300]])
+
+
+def test_wexp_is_exp_to_one_ulp():
+    d = _inputs()
+    w = wexp(d)
+    ok = d >= -700.0
+    ref = np.exp(d[ok])
+    assert np.max(np.abs(w[ok] - ref) / ref) <= 2.3e-16
+    assert np.all(w[~ok] == 0.0) and w[d == 0.0].tolist() == [1.0, 1.0]
+    out = d.copy()
+    assert wexp(out, out) is out and np.array_equal(out, w)  # (in place)
+
+
+def test_wexp_equals_the_opencl_weights_bit_for_bit():
+    import pyopencl as cl
+    from pybill.engine.programs import kernel_dir
+    eng = engine()
+    src = """#include "pyb_weights.h"
+    __kernel void s(__global const double *d, __global double *w) { int i = get_global_id(0); w[i] = pyb_wexp(d[i]); }
+    __kernel void v(__global const double *d, __global double *w) {
+        int i = get_global_id(0); vstore8(pyb_wexp8(vload8(i, d)), i, w); }"""
+    prg = cl.Program(eng.context, src).build(options=[f"-I{kernel_dir()}"])
+    d = _inputs()
+    d = d[: d.size // 8 * 8]
+    ref = wexp(d)
+    mf = cl.mem_flags
+    db = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=d)
+    wb = cl.Buffer(eng.context, mf.READ_WRITE, d.nbytes)
+    for name, size in (("s", d.size), ("v", d.size // 8)):
+        cl.Kernel(prg, name)(eng.queue, (size,), None, db, wb)
+        w = np.empty_like(d)
+        cl.enqueue_copy(eng.queue, w, wb)
+        assert np.array_equal(w.view(np.int64), ref.view(np.int64)), name
+
+
+@pytest.mark.parametrize("G, n", [(1, 1000), (1, 70_001), (3, 37)])
+def test_device_weights_equal_numpy_weights(G, n):
+    from pybill.engine import Population
+    from pybill.engine.lwd_kernels import LWDKernels
+    eng = engine()
+    t = squash(0.6, 1.6)
+    rng = np.random.default_rng(n)
+    N = G * n
+    pop = Population(eng, [t] * G, rng.random(N) * t.perimeter, rng.uniform(-1, 1, N), eps=1e-3, seed=2,
+                     table_index=np.repeat(np.arange(G), n).astype(np.int32))
+    A = pop.advance(3)
+    alpha = np.linspace(-2.0, 1.5, G)
+    x = (A.reshape(G, n) * alpha[:, None])
+    mx = x.max(axis=1)
+    kern = LWDKernels(pop, G, n)
+    w, Q = kern.weights(alpha, mx)
+    wn, Qn = numpy_weights(x, mx)
+    assert np.array_equal(w.reshape(G, n), wn) and np.array_equal(Q, Qn)
+    assert np.array_equal(Q, square_sums(wn, fixed_point_bits(n)))
+    r_dev = Resampler(Groups(np.full(G, n)))(x.ravel(), GroupUniforms(1, group_words(None, G), [n] * G, 5),
+                                             weights=lambda m: kern.weights(alpha, m))
+    r_np = Resampler(Groups(np.full(G, n)))(x.ravel(), GroupUniforms(1, group_words(None, G), [n] * G, 5))
+    assert np.array_equal(r_dev.indices, r_np.indices) and r_dev.identity == r_np.identity
+    assert r_dev.log_mean_w.tobytes() == r_np.log_mean_w.tobytes() and r_dev.ess.tobytes() == r_np.ess.tobytes()
+
+
+def test_block_uniforms_are_the_group_uniforms():
+    words = group_words([5, 9, 11], 3)
+    U = block_uniforms(7, words, 40, 25)
+    ref = np.array([GroupUniforms(7, words, [1, 1, 1], 40 + j).random(3) for j in range(25)])
+    assert U.shape == (25, 3) and np.array_equal(U, ref)
+
+
+def _both(monkeypatch, system, alpha, blocks, **kw):
+    """(whole blocks per launch, block by block) Results of one run."""
+    kw.setdefault("engine", engine())
+    run = LWD(system, alpha, **kw)
+    a = run.run(blocks, progress_bar=False)
+    assert run._kern is not None and run._device_blocks(run.population) is not None  # (the device path ran)
+    monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 0)
+    b = LWD(system, alpha, **kw).run(blocks, progress_bar=False)
+    monkeypatch.undo()
+    return a, b
+
+
+def _same(a, b):
+    for key in RESULT_KEYS:
+        x, y = np.asarray(getattr(a, key)), np.asarray(getattr(b, key))
+        assert x.shape == y.shape and x.tobytes() == y.tobytes(), key
+
+
+@pytest.mark.parametrize("alpha, tau, n", [(-1.0, 1, 300), (1.0, 3, 37), (-2.0, 2, 3001)])
+def test_whole_blocks_equal_block_by_block(monkeypatch, alpha, tau, n):
+    a, b = _both(monkeypatch, squash(0.6, 1.6), alpha, 40, n_walkers=n, tau=tau, seed=11, history_len=20)
+    _same(a, b)
+    assert a.ancestors[0] < n and np.any(a.ess < n)  # (walkers were cloned)
+
+
+def test_whole_blocks_alpha_zero_is_the_identity(monkeypatch):
+    a, b = _both(monkeypatch, squash(0.4, 8.7), 0.0, 25, n_walkers=64, seed=2, history_len=5)
+    _same(a, b)
+    assert a.Lambda[0] == 0.0 and np.all(a.ess == 64) and a.ancestors[0] == 64
+
+
+def test_whole_blocks_keyed_batch_equal_block_by_block(monkeypatch):
+    from pybill.lwd.keys import table_key
+    pairs = [(0.6, 1.6), (0.4, 8.7), (0.9, 3.0)]
+    tabs = [squash(b, c) for b, c in pairs]
+    keys = [table_key(b, c, 3) for b, c in pairs]
+    a, b = _both(monkeypatch, tabs, np.array([-1.0, 0.0, 1.0]), 30, n_walkers=50, tau=2, seed=3,
+                 history_len=10, group_keys=keys)
+    _same(a, b)
+    assert a.Lambda[1] == 0.0 and a.Lambda[0] < 0 < a.Lambda[2]
+
+
+def test_whole_blocks_on_a_test_map(monkeypatch):
+    a, b = _both(monkeypatch, TestMap("baker", p=0.3), 1.0, 30, n_walkers=128, eps=0.05, seed=1, history_len=4)
+    _same(a, b)
+    assert abs(a.Lambda[0] - np.log(2.0)) < 0.05  # baker map, alpha = 1: log 2 exactly
+
+
+def test_checkpoints_end_the_launches(tmp_path, monkeypatch):
+    """checkpoint_every cuts the launches, so the checkpoints fall on the
+    same blocks as block by block and a resumed run is the same run."""
+    from pybill.lwd import NpzBackend
+    kw = dict(n_walkers=80, tau=1, seed=5, history_len=6, engine=engine(), warmup=3)
+    ref = LWD(squash(0.6, 1.6), -1.0, **kw).run(47, progress_bar=False)
+    path = tmp_path / "r.npz"
+    part = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(path), checkpoint_every=10, **kw)
+    it = part.sample(47)
+    for _ in range(23):
+        next(it)  # (the launch of blocks 21-30 has run: its States come one by one)
+    assert part._block == 30 and part._ck_block == 30
+    again = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(path), resume=True, **kw)
+    _same(again.run(17, progress_bar=False), ref)
