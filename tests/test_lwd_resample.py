@@ -167,3 +167,27 @@ def test_one_group_path_equals_the_general_path(n, monkeypatch):
         a, b = fast(x, FixedU(u)), general(x, FixedU(u))
         assert np.array_equal(a.indices, b.indices) and a.identity == b.identity
         assert a.log_mean_w.tobytes() == b.log_mean_w.tobytes() and a.ess.tobytes() == b.ess.tobytes()
+
+
+def test_blocked_cumulative_weights_follow_their_definition(monkeypatch):
+    """C_i = (sequential sum within i's block) + (sequential sum of the
+    earlier blocks' totals), in plain Python floats; one thread or two, one
+    row or several: the same bits."""
+    import importlib
+    rs = importlib.import_module("pybill.lwd.resample")
+    monkeypatch.setattr(rs, "CUMSUM_BLOCK", 7)
+    rng = np.random.default_rng(4)
+    w = rng.random((3, 30))
+    ref = np.empty_like(w)
+    for g in range(3):
+        off = 0.0
+        for b0 in range(0, 30, 7):
+            c = 0.0
+            for i in range(b0, min(b0 + 7, 30)):
+                c = c + float(w[g, i])
+                ref[g, i] = c + off if b0 else c
+            off = off + c
+    out = rs.cumulative_weights(w, np.empty_like(w))
+    assert out.tobytes() == ref.tobytes()
+    one = rs.cumulative_weights(w[1:2], np.empty((1, 30)), threads=True)
+    assert one.tobytes() == ref[1:2].tobytes()

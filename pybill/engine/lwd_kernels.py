@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lwd.resample import fixed_point_bits
+from ..lwd.resample import CUMSUM_BLOCK, fixed_point_bits
 
 __all__ = ["LWDKernels", "WCHUNK"]
 
@@ -105,6 +105,8 @@ class LWDKernels:
         pop, eng = self.pop, self.pop.engine
         q, ctx, mf = eng.queue, eng.context, cl.mem_flags
         G, n, B = self.G, self.n, int(nblocks)
+        if n > CUMSUM_BLOCK:  # (the kernel's cumulative weights are one sequential sum)
+            raise ValueError(f"whole blocks on the device need groups of <= {CUMSUM_BLOCK} walkers, got {n}")
         pop._flush_gather()
         self._block_buffers(B)
         bb = self._blk

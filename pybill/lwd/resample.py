@@ -75,6 +75,49 @@ class Resampled(NamedTuple):
     identity: bool
 
 
+#: walkers per block of the cumulative weights: C_i is the sequential sum
+#: within i's block of CUMSUM_BLOCK walkers plus the sequential sum of the
+#: earlier blocks' totals (groups up to this size: one sequential sum), so
+#: that the sums of large groups run on two threads with the same bits
+CUMSUM_BLOCK = 1 << 16
+
+
+def cumulative_weights(w, out, threads: bool = False) -> np.ndarray:
+    """out (G, n) = the cumulative weights C of w (G, n) along each row, by
+    the blocked definition of CUMSUM_BLOCK: within a block c_i = c_(i-1) +
+    w_i from the block's first weight; then C = c + off_block with off_0 = 0
+    and off_b = off_(b-1) + (block b-1's last c). threads: blocks split over
+    two threads (one row only; the same bits)."""
+    G, n = w.shape
+    B = CUMSUM_BLOCK
+    if n <= B:
+        return np.cumsum(w, axis=1, out=out)
+    edges = list(range(0, n, B)) + [n]
+    nb = len(edges) - 1
+
+    def local(blocks):
+        for b in blocks:
+            np.cumsum(w[:, edges[b]:edges[b + 1]], axis=1, out=out[:, edges[b]:edges[b + 1]])
+
+    if threads and G == 1:
+        _halves(lambda sl: local(range(nb)[sl]), nb, always=True)
+    else:
+        local(range(nb))
+    tot = out[:, [e - 1 for e in edges[1:-1]]]  # (G, nb - 1): totals of all but the last block
+    off = np.cumsum(tot, axis=1)  # (sequential: off_b = off_(b-1) + total_(b-1))
+
+    def shift(blocks):
+        for b in blocks:
+            if b:
+                out[:, edges[b]:edges[b + 1]] += off[:, b - 1:b]
+
+    if threads and G == 1:
+        _halves(lambda sl: shift(range(nb)[sl]), nb, always=True)
+    else:
+        shift(range(nb))
+    return out
+
+
 def fixed_point_bits(n: int) -> int:
     """K of the fixed-point sum of squared weights for groups of n walkers:
     each w^2 <= 1 becomes floor(w^2 2^K), and n of them stay below 2^62."""
@@ -161,10 +204,11 @@ PARALLEL_MIN = 1 << 17
 _POOL = None
 
 
-def _halves(fn, n: int) -> None:
-    """fn(slice) over [0, n): two threads when n >= PARALLEL_MIN, else one call."""
+def _halves(fn, n: int, always: bool = False) -> None:
+    """fn(slice) over [0, n): two threads when n >= PARALLEL_MIN (or
+    ``always`` and n >= 2), else one call."""
     global _POOL
-    if n < PARALLEL_MIN:
+    if n < PARALLEL_MIN and not (always and n >= 2):
         fn(slice(0, n))
         return
     if _POOL is None:
@@ -254,7 +298,7 @@ class Resampler:
             lm, ess = block_stats(mxa, np.array([float(n)]), np.zeros(1, np.int64), n, [True])
             return Resampled(self._arange, lm, ess, True)
         w, Q = self._weights(x.reshape(1, n), mxa, weights)
-        np.cumsum(w.reshape(-1), out=c)
+        cumulative_weights(w, self._c, threads=True)
         s1 = c[-1]
         log_mean_w, ess = block_stats(mxa, np.array([s1]), Q, n, [False])
         U = rng.random(1)
@@ -286,7 +330,7 @@ class Resampler:
             lm, ess = block_stats(mx, np.full(G, float(n)), np.zeros(G, np.int64), n, flat)
             return Resampled(self._arange, lm, ess, True)
         w, Q = self._weights(x2, mx, weights)
-        c = np.cumsum(w, axis=1, out=self._c)
+        c = cumulative_weights(w, self._c)
         s1 = c[:, -1].copy()
         log_mean_w, ess = block_stats(mx, s1, Q, n, flat)
         if self.method == "systematic":
