@@ -12,8 +12,12 @@ dynamics of the engine (after every collision k += eps g1, p += eps g2).
 Every block of ``tau`` collisions the engine returns each walker's
 log-stretch A_i of its tangent vector; walker i gets weight exp(alpha A_i)
 and the population is resampled back to N walkers (systematic resampling by
-default, multinomial as an option; indices in numpy, copies on the device by
-``Population.gather``). Clones keep their parent's phase point and tangent
+default, multinomial as an option; ``resample`` gives the arithmetic).
+Where it runs: small populations run whole blocks on the device, many per
+launch (``pybill.engine.lwd_kernels``: advance, weights, resampling,
+copies); larger ones block by block (weights on the device, indices in
+numpy, copies inside the next advance). The numbers are the same, bit for
+bit. Clones keep their parent's phase point and tangent
 vector and then draw their own noise (fresh ids). The estimator
 
     Lambda(alpha) = (1 / (M tau)) sum_{blocks after warm-up} log(mean_i exp(alpha A_i))

@@ -7,18 +7,22 @@ the cloning interval). ``resample`` draws, *within each group*, n_g new
 walkers with probabilities proportional to exp(x_i), and returns for every
 group the log of its mean weight and its effective sample size.
 
-Everything is vectorised over walkers and groups (no Python loop over
-either): per-group maxima and sums by ``np.maximum.reduceat`` /
-``np.add.reduceat`` and one global cumulative sum of the normalised weights.
+The arithmetic is one definition, the same on the host (numpy) and on an
+OpenCL device (kernels/lwd.cl, ``pybill.engine.lwd_kernels``), bit for bit:
+per group the maximum mx of x (all x equal: the identity, exactly); the
+weights w_i = wexp(x_i - mx) (``pybill.lwd.weights``: not numpy's exp,
+whose last bit is not a device's); the cumulative weights C_i in walker
+order (``cumulative_weights``: sequential sums, in blocks of 2^16 walkers
+for large groups); s1 = C_last; the ESS from the fixed-point square sum
+(``square_sums``: integers, so the device may add them in any order).
 Systematic resampling then needs no search at all: with one uniform U_g per
-group, walker i of group g gets floor(n_g C_i + U_g) - floor(n_g C_{i-1} + U_g)
-copies (C its group's cumulative distribution, C_{-1} = 0), and the parent
-indices are one ``np.repeat`` -- O(N). ``Resampler`` does this for a run
-with preallocated buffers (no per-block allocation but np.repeat's output). Multinomial resampling uses one ``searchsorted``
-on the group-shifted CDF (group g's CDF runs from g to g+1).
-
-Weights are shifted by their group maximum before exponentiation
-(log-sum-exp), so |x| of any size never overflows.
+group, walker i gets E_i - E_(i-1) copies, E_i = floor(C_i sc + U_g) with
+sc = n_g / s1 (one ulp lower when s1 sc > n_g) and E_last = n_g, and the
+parent of child j is #{i: E_i <= j} -- O(N). ``Resampler`` does this for a
+run with buffers allocated once. Multinomial resampling (host only) uses
+one ``searchsorted`` on the group-shifted CDF (group g's CDF runs from g to
+g+1). Weights are taken below the group maximum, so |x| of any size never
+overflows.
 """
 from __future__ import annotations
 
