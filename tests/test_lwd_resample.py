@@ -191,3 +191,25 @@ def test_blocked_cumulative_weights_follow_their_definition(monkeypatch):
     assert out.tobytes() == ref.tobytes()
     one = rs.cumulative_weights(w[1:2], np.empty((1, 30)), threads=True)
     assert one.tobytes() == ref[1:2].tobytes()
+
+
+@pytest.mark.parametrize("n", [10, 300_001])
+def test_parents_are_the_walkers_whose_children_cover_each_slot(n):
+    """parents(E)[j] = #{i: E_i <= j} (one thread or two): every child j has
+    the parent i with E_(i-1) <= j < E_i."""
+    from pybill.lwd.resample import parents
+    rng = np.random.default_rng(n)
+    E = np.sort(rng.integers(0, n + 1, n))
+    E[-1] = n
+    got = parents(E, np.empty(n, np.int64))
+    assert np.array_equal(got, np.searchsorted(E, np.arange(n), side="right"))
+    assert np.array_equal(np.bincount(got, minlength=n), np.diff(E, prepend=0))
+
+
+def test_distinct_sorted_on_two_threads():
+    from pybill.lwd.resample import distinct_sorted_per_group
+    rng = np.random.default_rng(2)
+    a = np.sort(rng.integers(0, 5000, 400_000)).astype(np.int32)
+    assert distinct_sorted_per_group(a, 1)[0] == np.unique(a).size
+    a[200_000:] = a[199_999]  # (a run across the two halves' border)
+    assert distinct_sorted_per_group(a, 1)[0] == np.unique(a).size

@@ -64,7 +64,7 @@ from .history import HISTORY_WALKERS, SampledHistory, history_slots
 from .keys import STREAM_INIT, GroupUniforms, KeyedIds, block_uniforms, check_keys, generator, group_words
 from .meta import check_resume, table_fingerprint
 from .resample import (METHODS, Groups, Resampled, Resampler, block_stats, distinct_per_group,
-                       distinct_sorted_per_group, scale_into)
+                       distinct_sorted_per_group, scale_into, take_into)
 from .state import Result, State
 
 #: default noise amplitude: after each collision k += EPS g1, p += EPS g2 (g
@@ -392,7 +392,7 @@ class LWD:
                     # (our own indices, in range by construction: no check)
                     pop.gather(r.indices, **gkw, **({} if self._keyed is None
                                                     else {"ids": self._keyed.after_resample(r.indices)}))
-                    np.take(self._anc, r.indices, out=self._anc_spare)
+                    take_into(self._anc, r.indices, self._anc_spare)
                     self._anc, self._anc_spare = self._anc_spare, self._anc
                 t4 = time.perf_counter()
                 st = self._record(r.log_mean_w, r.ess)

@@ -224,6 +224,14 @@ def _halves(fn, n: int, always: bool = False) -> None:
     other.result()
 
 
+def take_into(a, idx, out) -> np.ndarray:
+    """out = a[idx] (1-d, split over two threads for large N)."""
+    def part(sl):
+        np.take(a, idx[sl], out=out[sl])
+    _halves(part, out.size)
+    return out
+
+
 def scale_into(a, alpha, out) -> np.ndarray:
     """out = alpha * a (element-wise, (N,) float64; split over two threads
     for large N): the log-weights alpha A of a block."""
@@ -284,6 +292,7 @@ class Resampler:
         self._cnt = np.empty((G, n), np.int64)
         self._arange = np.arange(g.N, dtype=np.int64)
         self._idx = np.empty(g.N, np.int64) if G == 1 and method == "systematic" else None
+        self._arange1 = self._arange[:n] + 1 if self._idx is not None else None
 
     def _weights(self, x2, mx, weights):
         if weights is None:
@@ -296,9 +305,15 @@ class Resampler:
         path, in fewer passes."""
         n = self.n
         c, E = self._c.reshape(-1), self._E.reshape(-1)
-        mx = x.max()
+        ext = [None, None]
+
+        def extremes(sl):  # (max, min) of each half
+            ext[sl.start != 0] = (x[sl].max(), x[sl].min())
+        _halves(extremes, n)
+        mx = max(e[0] for e in ext if e is not None)
+        mn = min(e[1] for e in ext if e is not None)
         mxa = np.array([mx])
-        if x.min() == mx:  # all log-weights equal: the identity is exact
+        if mn == mx:  # all log-weights equal: the identity is exact
             lm, ess = block_stats(mxa, np.array([float(n)]), np.zeros(1, np.int64), n, [True])
             return Resampled(self._arange, lm, ess, True)
         w, Q = self._weights(x.reshape(1, n), mxa, weights)
@@ -317,11 +332,9 @@ class Resampler:
             np.copyto(E[sl], c[sl], casting="unsafe")  # truncation = floor (c >= 0)
         _halves(floors, n - 1)
         E[-1] = np.int64(n + u)  # (C_last sc = n exactly: its floor is n + floor(U) = n)
-        D = np.bincount(E, minlength=n + 1)  # D[v] = walkers whose children end at slot v
-        if D[0] == 0 and D.max() == 1:  # every walker one child: nothing to copy
+        if E[0] == 1 and np.array_equal(E, self._arange1):  # every walker one child: nothing to copy
             return Resampled(self._arange, log_mean_w, ess, True)
-        idx = np.cumsum(D[:n], out=self._idx)
-        return Resampled(idx, log_mean_w, ess, False)
+        return Resampled(parents(E, self._idx), log_mean_w, ess, False)
 
     def __call__(self, logw, rng, weights=None) -> Resampled:
         G, n = self.G, self.n
@@ -373,12 +386,44 @@ class Resampler:
         return Resampled(idx, log_mean_w, ess, False)
 
 
+def parents(E, out) -> np.ndarray:
+    """out (n,) int64: the parent of every child j, #{i: E_i <= j}, of the
+    non-decreasing floors E (n,) (E_last = n) -- cumsum(bincount(E)), split
+    at the middle child h over two threads for large n: the walkers with
+    E_i <= h - 1 (the first s) are the parents of children below h, and the
+    others' children lie at h and above (integers: the same either way)."""
+    n = E.size
+    if n < PARALLEL_MIN:
+        return np.cumsum(np.bincount(E, minlength=n + 1)[:n], out=out)
+    h = n // 2
+    s = int(np.searchsorted(E, h - 1, side="right"))
+
+    def part(sl):
+        if sl.start == 0:
+            np.cumsum(np.bincount(E[:s], minlength=h + 1)[:h], out=out[:h])
+        else:
+            np.cumsum(np.bincount(E[s:] - h, minlength=n - h + 1)[:n - h], out=out[h:])
+            out[h:] += s
+    _halves(part, n)
+    return out
+
+
 def distinct_sorted_per_group(labels, G: int) -> np.ndarray:
     """(G,) distinct values in each of G equal groups of ``labels`` (N,),
     each group sorted (non-decreasing): 1 + the number of steps. O(N), no
     scatter: the ancestry of systematic resampling, whose parent indices are
-    non-decreasing (and so is any composition of them)."""
+    non-decreasing (and so is any composition of them). One group: two
+    threads for large N."""
     a = np.asarray(labels).reshape(G, -1)
+    if G == 1 and a.shape[1] >= PARALLEL_MIN:
+        v = a[0]
+        steps = [0, 0]
+
+        def part(sl):  # steps v[i] != v[i-1] for i in sl (i >= 1)
+            lo = max(sl.start, 1)
+            steps[sl.start != 0] = int(np.count_nonzero(v[lo:sl.stop] != v[lo - 1:sl.stop - 1]))
+        _halves(part, v.size)
+        return np.array([1 + steps[0] + steps[1]])
     return 1 + np.count_nonzero(a[:, 1:] != a[:, :-1], axis=1)
 
 
