@@ -118,12 +118,16 @@ inline int pyb_systematic(__global double *x, __global int *src, const uint n, c
     return ident;
 }
 
+/* work-group size limit of lwd_blocks (its local reduction arrays) */
+#define PYB_LWD_MAXL 256
+
 /* Whole LWD blocks. One work group per group g of nw walkers (slots g nw ..
  * g nw + nw - 1); a work item advances lanes of PYB_W consecutive walkers of
  * its group (vector chunks lid, lid + L, ...). Per block b:
  *   1. every walker advances tau collisions (pyb_collision.h; history ring
  *      row n % hlen at hk[row * hstride + slot]); x = alpha_g logA;
- *   2. local id 0: the maximum and minimum of x; all equal: the identity;
+ *   2. the maximum and minimum of x (all: a local reduction); all equal:
+ *      the identity;
  *   3. all: x = wexp(x - max) (in place);
  *   4. local id 0: pyb_systematic with the block's uniform U[b, g];
  *   5. unless the identity: slot j becomes a copy of walker src[j] (set A
@@ -150,7 +154,7 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
     const uint rounds = (nch + L - 1) / L;
     __global double *x = xg + base;
     __global int *src = srcg + base;
-    __local double lmx;
+    __local double lmx, lhi[PYB_LWD_MAXL], llo[PYB_LWD_MAXL];
     __local int lflag, lanc;
     const double a = alpha[g];
     if (lid == 0) { /* ancestors at the start */
@@ -226,12 +230,22 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
             }
         }
         barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
-        /* 2. maximum and minimum */
-        if (lid == 0) {
+        /* 2. maximum and minimum (exact in any order) */
+        {
             double mx = x[0], mn = x[0];
-            for (uint j = 1; j < nw; j++) {
+            for (uint j = lid; j < nw; j += L) {
                 mx = fmax(mx, x[j]);
                 mn = fmin(mn, x[j]);
+            }
+            lhi[lid] = mx;
+            llo[lid] = mn;
+        }
+        barrier(CLK_LOCAL_MEM_FENCE);
+        if (lid == 0) {
+            double mx = lhi[0], mn = llo[0];
+            for (uint l = 1; l < L; l++) {
+                mx = fmax(mx, lhi[l]);
+                mn = fmin(mn, llo[l]);
             }
             lmx = mx;
             lflag = mn == mx;
@@ -276,8 +290,9 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
                 I1[base + j] = hi | (c0 + j);
             }
             barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
-            if (lid == 0) {
-                ctr[g] = c0 + nw;
+            if (lid == 0) ctr[g] = c0 + nw;
+            if (lid == 0) { /* the ancestors: distinct values, sorted (a work-group
+                             * reduction here was miscompiled by PoCL 3.0) */
                 int d = 1;
                 for (uint j = 1; j < nw; j++) d += N1[base + j] != N1[base + j - 1];
                 lanc = d;

@@ -23,6 +23,8 @@ from ..lwd.resample import CUMSUM_BLOCK, fixed_point_bits
 
 __all__ = ["LWDKernels", "WCHUNK"]
 
+#: the largest work group of lwd_blocks (PYB_LWD_MAXL of kernels/lwd.cl)
+MAX_LOCAL = 256
 #: work items (of PYB_W walkers each) per work group of lwd_weights
 #: (PYB_WCHUNK of kernels/lwd.cl)
 WCHUNK = 64
@@ -126,7 +128,8 @@ class LWDKernels:
         h = pop._hist
         nch = (n + eng.width - 1) // eng.width
         knl = self._bknl
-        L = max(1, min(nch, knl.get_work_group_info(cl.kernel_work_group_info.WORK_GROUP_SIZE, eng.device), 256))
+        L = max(1, min(nch, knl.get_work_group_info(cl.kernel_work_group_info.WORK_GROUP_SIZE, eng.device),
+                       MAX_LOCAL))
         knl(q, (G * L,), (L,), a["k"], a["p"], a["v0"], a["v1"], a["tidx"], a["ids"], ab,
             s["k"], s["p"], s["v0"], s["v1"], s["tidx"], s["ids"], ab2, pop._pk, pop._toff,
             self._x, src, bb["U"], self._g8, bb["rec"], bb["recq"], bb["reci"], ctr_b, key_b,
