@@ -5,8 +5,7 @@
  *   PYB_TESTMAP 0 = billiards (default), 1 = cat, 2 = baker (pyb_testmaps.h);
  *   PYB_TANGENT 0/1 (tangent vectors and log-stretch), PYB_NOISE 0/1,
  *   PYB_HISTORY 0/1 (ring buffer of recorded phase points),
- *   PYB_GATHER 0/1 (advance starts with the copy of a resampling),
- *   PYB_HMASK 0/1 (the history ring records only the slots of hmask).
+ *   PYB_GATHER 0/1 (advance starts with the copy of a resampling).
  *
  * Walker state lives in structure-of-arrays buffers of npad = nvec * PYB_W
  * slots (the population is padded to a multiple of PYB_W):
@@ -22,9 +21,6 @@
 #endif
 #ifndef PYB_GATHER
 #define PYB_GATHER 0
-#endif
-#ifndef PYB_HMASK
-#define PYB_HMASK 0
 #endif
 #if PYB_TESTMAP == 0
 #include "pyb_map.h"
@@ -74,9 +70,6 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
                       __global const real *v0o, __global const real *v1o, __global int *tidx2,
                       __global ulong *ids2, const ulong id_base, const uint keyed
 #endif
-#if PYB_HMASK
-                      , __global const int *hmask
-#endif
                       )
 {
     /* Padding work items (gid >= nvec: the global size rounded up to the
@@ -121,15 +114,6 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
     int tix[PYB_W];
     for (int l = 0; l < PYB_W; l++) tix[l] = tidx[g * PYB_W + l];
 #endif
-#if PYB_HMASK
-    /* [PYB_HMASK] the history ring holds only the slots with hmask != 0 */
-    int hm[PYB_W];
-    int hany = 0;
-    for (int l = 0; l < PYB_W; l++) {
-        hm[l] = act ? hmask[g * PYB_W + l] : 0;
-        hany |= hm[l];
-    }
-#endif
 #if PYB_TESTMAP == 0
     pieces pc;
     load_pieces(&pc, pk, toff, tix);
@@ -171,23 +155,8 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #if PYB_HISTORY
         if (act && hr == 0) {
             const ulong row = hrow;
-#if PYB_HMASK
-            /* only the recorded slots (hmask[i] != 0) are written */
-            if (hany) {
-                real kb2[PYB_W], pb2[PYB_W];
-                VSTORER(K, 0, kb2);
-                VSTORER(Pp, 0, pb2);
-                for (int l = 0; l < PYB_W; l++) {
-                    if (hm[l]) {
-                        hk[(row * nvec + g) * PYB_W + l] = kb2[l];
-                        hp[(row * nvec + g) * PYB_W + l] = pb2[l];
-                    }
-                }
-            }
-#else
             VSTORER(K, row * nvec + g, hk);
             VSTORER(Pp, row * nvec + g, hp);
-#endif
         }
         if (++hr == hevery) { /* the next collision's counters */
             hr = 0;
@@ -226,4 +195,28 @@ __kernel void gather(__global const long *src, const uint nnew,
     v12[i] = v1[j];
     tidx2[i] = tidx[j];
     ids2[i] = id_base + i;
+}
+
+/* One work item per slot i < nsel of a small shadow population (the sampled
+ * walkers whose history is recorded, pybill/engine/shadow.py): the walker
+ * src[i] of the big population is copied into slot i -- phase point, tangent
+ * vector, table index and, when copy_ids = 1, its id (copy_ids = 0: the host
+ * uploads the ids, those a pending gather gives). The shadow then runs the
+ * same advance (the same collision code, pyb_collision.h, the same noise
+ * keys), so its walkers follow the big population's bit for bit. */
+__kernel void take(__global const long *src, const uint nsel,
+                   __global const real *k, __global const real *p, __global const real *v0,
+                   __global const real *v1, __global const int *tidx, __global const ulong *ids,
+                   __global real *k2, __global real *p2, __global real *v02, __global real *v12,
+                   __global int *tidx2, __global ulong *ids2, const uint copy_ids)
+{
+    const uint i = get_global_id(0);
+    if (i >= nsel) return;
+    const long j = src[i];
+    k2[i] = k[j];
+    p2[i] = p[j];
+    v02[i] = v0[j];
+    v12[i] = v1[j];
+    tidx2[i] = tidx[j];
+    if (copy_ids) ids2[i] = ids[j];
 }

@@ -4,7 +4,10 @@ Memory per walker (double): k, p, v0, v1, logA (8 bytes each), table index
 (4), id (8) = 52 bytes, twice once ``gather`` has run (old and new buffers),
 plus 2 * 8 * history_len for the history ring (once: ``gather`` does not copy
 it), plus on the host at most 4 * history_len bytes of int32 gather maps
-(the lazy history, see ``pybill.engine.history``).
+(the lazy history, see ``pybill.engine.history``). With ``history_slots``
+(S sampled slots) there is no ring of N slots: a shadow population of S
+walkers (``pybill.engine.shadow``) records them, 52 + 2 * 8 * history_len
+bytes per sampled walker.
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ import numpy as np
 from .engine import Engine
 from .history import LazyHistory as _LazyHistory
 from .history import SlotReader
+from .shadow import Shadow
 from . import walker_inputs as wi
 from .systems import TestMap, pack_tables
 
@@ -62,11 +66,16 @@ class Population:
     False: the history is kept by slot -- column i holds what the walkers
     that occupied slot i recorded, a ``gather`` leaves the ring as it is and
     keeps no gather maps (the LWD's recorded walkers, pybill.lwd.history).
-    history_slots: optional (S,) slots (with history_trace=False): the
-    ring records only these slots (the other slots' points are never
-    written; ``history`` and ``track`` take only these), which saves the
-    ring's memory traffic when few walkers are recorded (the LWD's sample).
-    The population then keeps its size.
+    history_slots: optional (S,) slots (with history_trace=False): only
+    these slots are recorded (``history`` and ``track`` take only these;
+    the LWD's sample). The big population then runs without history (no
+    ring of N slots, no store in its collision loop) and keeps its size; at
+    every advance a shadow population of the S walkers at these slots
+    (``pybill.engine.shadow``), copied on the device from the big one at
+    the start of the advance, runs the same collisions with the same noise
+    keys and records its ring: bit for bit the points a ring of all slots
+    would hold, for the cost of an S-walker launch, and with no extra
+    host-device synchronisation.
     local_size: OpenCL work-group size (default: Engine.local_size_for, 8
     on PoCL: it keeps every work item's private state of a work group on one
     thread's stack, and large groups overflow it; on GPUs the kernel's
@@ -144,12 +153,13 @@ class Population:
             self.history_slots = np.unique(hs).astype(np.int64)
         uniform = int(self.tables is None or len(self.tables) == 1)
         self._defines = dict(PYB_MAXP=maxp, PYB_TESTMAP=testmap, PYB_UNIFORM=uniform, PYB_TANGENT=int(self.tangent),
-                             PYB_NOISE=int(eps > 0), PYB_HISTORY=int(self.history_len > 0),
-                             PYB_HMASK=int(self.history_slots is not None))
+                             PYB_NOISE=int(eps > 0),
+                             PYB_HISTORY=int(self.history_len > 0 and self.history_slots is None))
         self._advance_prg = eng.program("walkers.cl", **self._defines)
         self._advance_knl = cl.Kernel(self._advance_prg, "advance")
-        self._gather_knl = cl.Kernel(eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
-                                                                  "PYB_HISTORY": 0, "PYB_TANGENT": 0}), "gather")
+        self._gather_prg = eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
+                                                        "PYB_HISTORY": 0, "PYB_TANGENT": 0})
+        self._gather_knl = cl.Kernel(self._gather_prg, "gather")
         # work-group size: the engine's rule (8 on PoCL, the kernel's preferred
         # multiple on GPUs); padding work items touch no walker (walkers.cl)
         self.local_size = local_size if local_size is not None else eng.local_size_for(self._advance_knl)
@@ -160,11 +170,10 @@ class Population:
         self.step = _int_arg("step", step)
         self._spare = None
         self._alloc_and_fill(k, p, v, tix, ids)
-        self._hmask = None
-        if self.history_slots is not None:  # (1 at the recorded slots; the kernel writes only those)
-            m = np.zeros(self._npad, np.int32)
-            m[self.history_slots] = 1
-            self._hmask = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=m)
+        # the sampled slots' recorder, and what a pending gather puts there:
+        # (parents (S,), ids (S,)) on the host
+        self._shadow = None if self.history_slots is None else Shadow(self, self.history_slots)
+        self._shadow_pending = None
         if history is not None:
             self._load_history(history)
 
@@ -190,7 +199,7 @@ class Population:
         ctx, dt = self.engine.context, self.engine.dtype
         H = self.history_len
         self._hist_npad = npad
-        if not H:
+        if not H or self.history_slots is not None:  # (no ring: none, or the shadow's)
             self._hist = {name: cl.Buffer(ctx, cl.mem_flags.READ_WRITE, dt.itemsize) for name in ("hk", "hp")}
             return
         self._hist = {}
@@ -236,6 +245,11 @@ class Population:
                              f"step // history_every={count}) fit")
         dt = self.engine.dtype
         rows = np.arange(count - m, count) % H
+        if self._shadow is not None:  # (only the sampled slots' rows are kept)
+            sl = self.history_slots
+            self._shadow.write_rows(rows, hk[:, sl], hp[:, sl])
+            self._lazy.recorded(rows, self._lazy.gen)
+            return
         for name, a in (("hk", hk), ("hp", hp)):
             buf = np.zeros((H, self._npad), dt)
             buf[rows, :n] = a
@@ -265,6 +279,16 @@ class Population:
         if self.local_size:
             gsize = ((nvec + self.local_size - 1) // self.local_size) * self.local_size
         lsize = None if not self.local_size else (self.local_size,)
+        if self._shadow is not None and steps:
+            # the sampled walkers as they are now (after a pending gather:
+            # its parents, with its new ids) into the shadow, which runs the
+            # same steps first (the big launch below overwrites in place)
+            sp, self._shadow_pending = self._shadow_pending, None
+            if self._pending is None:
+                self._shadow.load(b)
+            else:
+                self._shadow.load(self._pending[0], *sp)
+            self._shadow.advance(steps, self.step, chunk)
         done = 0
         while done < steps:
             s = min(chunk, steps - done)
@@ -321,8 +345,6 @@ class Population:
             old, src_b = pend[0], pend[1]
             bufs[4] = old["tidx"]
             bufs += [src_b, old["k"], old["p"], old["v0"], old["v1"], b["tidx"], b["ids"], None, None]
-        if self._hmask is not None:
-            bufs.append(self._hmask)  # (the last argument)
         key = (nvec, *(id(x) for x in bufs))
         hit = self._launchers.get(key)
         if hit is not None and all(x is y for x, y in zip(hit[1], bufs)):  # (the same objects, alive)
@@ -351,6 +373,7 @@ class Population:
             return
         old, src_b, base, keyed = self._pending
         self._pending = None
+        self._shadow_pending = None  # (the shadow then takes the gathered buffers)
         new = self._buf
         self._gather_knl(self.engine.queue, (self._npad,), None, src_b, np.uint32(self._npad),
                          old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
@@ -420,6 +443,10 @@ class Population:
         if ids is not None and same:  # (read by the fused launch; in-order queue)
             cl.enqueue_copy(q, new["ids"], ids, is_blocking=False)
         self._pending = (old, src_b, base, ids is not None)
+        if self._shadow is not None:  # the sampled slots' parents and new ids (host, O(S))
+            sl = self.history_slots
+            self._shadow_pending = (idx[sl].astype(np.int64),
+                                    ids[sl] if ids is not None else np.uint64(base) + sl.astype(np.uint64))
         if not same:
             self._flush_gather()
         ids = None if ids is None else ids[:nn]
@@ -461,14 +488,23 @@ class Population:
         with self._mapped_history() as raw:
             return self._lazy.compose(raw, np.arange(self.history_len), self.n)
 
+    def _ring(self):
+        """(the history ring buffers hk, hp, their row stride): this
+        population's own, or the shadow's (history_slots; column j there is
+        slot history_slots[j])."""
+        if self._shadow is not None:
+            return self._shadow.hist, self._shadow.spad
+        return self._hist, self._hist_npad
+
     @contextlib.contextmanager
     def _mapped_history(self):
         """The two history rings as (history_len, stride) host arrays, mapped
         for reading (zero-copy on CPU devices) and unmapped on exit."""
         import pyopencl as cl
         q = self.engine.queue
-        shape = (self.history_len, self._hist_npad)
-        maps = [cl.enqueue_map_buffer(q, self._hist[name], cl.map_flags.READ, 0, shape, self.engine.dtype)[0]
+        ring, stride = self._ring()
+        shape = (self.history_len, stride)
+        maps = [cl.enqueue_map_buffer(q, ring[name], cl.map_flags.READ, 0, shape, self.engine.dtype)[0]
                 for name in ("hk", "hp")]
         try:
             yield maps
@@ -502,6 +538,8 @@ class Population:
             e = np.empty((0, ncol))
             return e, e.copy()
         rows = np.arange(count - m, count) % H
+        if self._shadow is not None:  # (the shadow's columns of these slots)
+            cols = np.searchsorted(self.history_slots, cols)
         with self._mapped_history() as raw:
             hk, hp = self._lazy.compose(raw, rows, self.n, cols)
         return hk.astype(np.float64, copy=False), hp.astype(np.float64, copy=False)
