@@ -99,7 +99,9 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
         ib[l] = keyed ? ids2[i] : id_base + i;
         if (act) {
             tidx2[i] = tix[l];
-            ids2[i] = ib[l];
+            if (!keyed) /* (keyed: ids2 holds the id already; no store, so no
+                         * race with the padding items reading slot 0's) */
+                ids2[i] = ib[l];
         }
     }
     if (act) {

@@ -155,6 +155,36 @@ def case_gather(make):
                 ck=c.k, idx=idx)
 
 
+def case_shadow(make):
+    """history_slots: the shadow population of the sampled walkers (take
+    kernel, its own advance), through a fused gather with keyed ids and a
+    plain one, against a population recording every slot"""
+    from pybill.engine import Population
+    from pybill.geometry import squash
+    t = squash(0.4, 8.59)
+    k, p = _points(t, 37, 2)
+    eng = make(1)
+    slots = np.array([0, 5, 17, 36])
+    kw = dict(eps=1e-3, seed=6, history_len=3, history_trace=False)
+    part = Population(eng, t, k, p, history_slots=slots, **kw)
+    full = Population(eng, t, k, p, **kw)
+    idx = np.array([3, 3, 0, 36, 5, 5, 12, 20, 20, 1, 2, 4, 6, 7, 8, 9, 9, 10, 36, 11, 13, 14, 15, 16, 17, 18,
+                    19, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30])
+    ids = np.uint64(1 << 40) + np.arange(37, dtype=np.uint64)
+    for pop in (part, full):
+        pop.advance(2)
+        pop.gather(idx, ids=ids)
+        pop.advance(2)
+        pop.gather(idx[::-1])
+        pop.advance(1)
+    sk, sp, sv, _, sids = part._shadow.to_host()
+    a, b = part.to_host(), full.to_host()
+    hk, hp = part.history(slots)
+    fk, fp = full.history(slots)
+    return dict(sk=sk, sp=sp, sv=sv, sids=sids, ak=a.k, ap=a.p, av=a.v, aids=a.ids, bk=b.k, hk=hk, hp=hp,
+                fk=fk, fp=fp, slots=slots)
+
+
 def _mixed_inputs():
     from pybill.engine.selftest import mixed_inputs
     return mixed_inputs(N)
@@ -384,6 +414,17 @@ def test_gather_on_oclgrind(grind):
     assert np.array_equal(r["hk1"], r["hk0"][:, idx]) and np.array_equal(r["hp1"], r["hp0"][:, idx])
     # clones draw their own noise after the copy
     assert np.unique(r["ck"][:3]).size == 3
+
+
+def test_shadow_history_on_oclgrind(grind):
+    r = clean(grind, "shadow")
+    sl = r["slots"]
+    for a, b in (("sk", "ak"), ("sp", "ap"), ("sv", "av"), ("sids", "aids")):
+        assert np.array_equal(r[a], r[b][sl])
+    assert np.array_equal(r["ak"], r["bk"])
+    assert r["hk"].shape == (3, sl.size)
+    assert np.array_equal(r["hk"], r["fk"]) and np.array_equal(r["hp"], r["fp"])
+    assert np.array_equal(r["hk"][-1], r["ak"][sl])
 
 
 def test_mixed_tables(grind, pocl):

@@ -22,9 +22,16 @@ N.
 
 Cost: O(S m) bytes. Small runs keep the whole history in the engine's ring;
 larger ones keep min(m, tau) rows there and the driver reads the S sampled
-columns after each block (``Population.history(slots)``) into this host
-ring of m rows. Either way the engine writes only the sampled slots when
-it records a subset (``Population(history_slots=)``).
+columns after each block (``Population.track``/``tracked``, or
+``Population.history(slots)``) into this host ring of m rows. When the
+engine records a subset (``Population(history_slots=)``, S < N), its N
+walkers run without any history (no ring of N slots, no store in their
+collision loop): a shadow population of the S sampled walkers
+(``pybill.engine.shadow``), copied on the device from the big one at the
+start of every block, re-runs the block with the same noise keys and
+records its ring, bit for bit what the sampled slots would record. Time:
+one S-walker launch per block, about S/N of the big launch, with no extra
+host-device synchronisation; memory: O(S m) on the device too.
 """
 from __future__ import annotations
 
