@@ -197,3 +197,22 @@ def test_track_subset_and_errors(eng):
         part.track(np.array([11]))
     with pytest.raises(ValueError, match="history_slots"):
         part.history(np.array([5, 6]))
+
+
+def test_advances_that_record_nothing(eng):
+    """history_every = 4, advances of 3: some record no row and skip the
+    shadow; the next one that records loads the walkers afresh."""
+    n = 90
+    slots = np.array([0, 44, 89])
+    part, full = _pair(eng, "squash", n, slots, history_len=3, history_every=4)
+    rng = np.random.default_rng(2)
+    for _ in range(6):
+        part.advance(3), full.advance(3)
+        for x, y in zip(part.history(slots), full.history(slots)):
+            assert np.array_equal(x, y)
+        idx = rng.integers(0, n, n)
+        part.gather(idx), full.gather(idx)
+    part.advance(4), full.advance(4)  # (records at step 20)
+    _same_walkers(part, full, slots)
+    for x, y in zip(part.history(slots), full.history(slots)):
+        assert x.shape == (3, slots.size) and np.array_equal(x, y)

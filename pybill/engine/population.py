@@ -6,8 +6,8 @@ plus 2 * 8 * history_len for the history ring (once: ``gather`` does not copy
 it), plus on the host at most 4 * history_len bytes of int32 gather maps
 (the lazy history, see ``pybill.engine.history``). With ``history_slots``
 (S sampled slots) there is no ring of N slots: a shadow population of S
-walkers (``pybill.engine.shadow``) records them, 52 + 2 * 8 * history_len
-bytes per sampled walker.
+walkers (``pybill.engine.shadow``) records them, about 70 + 2 * 8 *
+history_len bytes per sampled walker.
 """
 from __future__ import annotations
 
@@ -279,11 +279,12 @@ class Population:
         if self.local_size:
             gsize = ((nvec + self.local_size - 1) // self.local_size) * self.local_size
         lsize = None if not self.local_size else (self.local_size,)
-        if self._shadow is not None and steps:
+        sp, self._shadow_pending = self._shadow_pending, None
+        if self._shadow is not None and (self.step + steps) // self.history_every > self.step // self.history_every:
             # the sampled walkers as they are now (after a pending gather:
             # its parents, with its new ids) into the shadow, which runs the
-            # same steps first (the big launch below overwrites in place)
-            sp, self._shadow_pending = self._shadow_pending, None
+            # same steps first (the big launch below overwrites in place);
+            # skipped when these steps record no row
             if self._pending is None:
                 self._shadow.load(b)
             else:

@@ -16,9 +16,11 @@ what a ring of all N slots would hold at the sampled ones.
 
 Everything is enqueued on the engine's in-order queue before the big
 launch (which overwrites its buffers in place): no host-device
-synchronisation of its own. Memory: 52 bytes per sampled walker plus
-2 * 8 * history_len for its ring (double), instead of 2 * 8 * history_len
-per walker of the big population.
+synchronisation of its own. An advance that records no row (history_every
+larger than its steps) does not run the shadow. Memory: about 70 bytes per
+sampled walker (its buffers and two index buffers) plus 2 * 8 * history_len
+for its ring (double), instead of 2 * 8 * history_len per walker of the big
+population.
 """
 from __future__ import annotations
 
@@ -135,8 +137,8 @@ class Shadow:
 
     def to_host(self):
         """(k, p, v, table_index, ids) of the S sampled walkers as of the end
-        of the last advance: (S,) float64 x 2, (S, 2) float64, (S,) int64,
-        (S,) uint64."""
+        of the last advance that ran the shadow: (S,) float64 x 2, (S, 2)
+        float64, (S,) int64, (S,) uint64."""
         import pyopencl as cl
         q = self.engine.queue
         dt = self.engine.dtype
