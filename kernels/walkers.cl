@@ -57,8 +57,8 @@
  * walker src[i] -- phase point, tangent vector (ko, po, v0o, v1o) and table
  * index (tidx) -- with id id_base + i, or ids2[i] when keyed = 1 (uploaded
  * by the host); k, p, v0g, v1g are the new buffers, tidx2 and ids2 receive
- * the table index and id. The same numbers as the gather kernel below
- * followed by a plain advance. */
+ * the table index and id (keyed: ids2 holds it already). The same numbers as
+ * the gather kernel below followed by a plain advance. */
 __kernel void advance(__global real *k, __global real *p, __global real *v0g, __global real *v1g,
                       __global const int *tidx, __global const ulong *ids, __global real *logA,
                       __global const real *pk, __global const int *toff,
