@@ -43,7 +43,7 @@ class LWDKernels:
             raise ValueError(f"{G} groups of {n} walkers do not make the population's {pop.n}")
         self.pop, self.G, self.n = pop, int(G), int(n)
         eng = pop.engine
-        defs = {k: v for k, v in pop._defines.items() if k not in ("PYB_GATHER", "PYB_HMASK")}
+        defs = {k: v for k, v in pop._defines.items() if k != "PYB_GATHER"}
         self._prg = eng.program("lwd.cl", **defs)
         self._wknl = cl.Kernel(self._prg, "lwd_weights")
         self._bknl = cl.Kernel(self._prg, "lwd_blocks")
