@@ -25,8 +25,12 @@
 #include "pyb_bits.h"
 #include "pyb_weights.h"
 
-/* walkers per work item of lwd_weights */
-#define PYB_WCHUNK 64
+/* walkers per work item of lwd_weights, lwd_extremes, lwd_parents */
+#define PYB_CH 64
+/* walkers per block of the cumulative weights (resample.CUMSUM_BLOCK) */
+#ifndef PYB_CSB
+#define PYB_CSB 65536
+#endif
 
 /* double lanes of a work item (the weights are double in either precision) */
 #if PYB_W == 8
@@ -37,6 +41,12 @@ typedef long8 lngv;
 #define TO_LNGV(x) convert_long8(x)
 #define VSTORED(v, p) vstore8((v), 0, (p))
 #define LANESUM(v) ((v).s0 + (v).s1 + (v).s2 + (v).s3 + (v).s4 + (v).s5 + (v).s6 + (v).s7)
+#define PYB_MX(a, b) ((a) > (b) ? (a) : (b))
+#define PYB_MN(a, b) ((a) < (b) ? (a) : (b))
+#define LANEMAX(v) PYB_MX(PYB_MX(PYB_MX((v).s0, (v).s1), PYB_MX((v).s2, (v).s3)), \
+                          PYB_MX(PYB_MX((v).s4, (v).s5), PYB_MX((v).s6, (v).s7)))
+#define LANEMIN(v) PYB_MN(PYB_MN(PYB_MN((v).s0, (v).s1), PYB_MN((v).s2, (v).s3)), \
+                          PYB_MN(PYB_MN((v).s4, (v).s5), PYB_MN((v).s6, (v).s7)))
 #else
 typedef double dblv;
 typedef long lngv;
@@ -45,45 +55,162 @@ typedef long lngv;
 #define TO_LNGV(x) ((long)(x))
 #define VSTORED(v, p) (*(p) = (v))
 #define LANESUM(v) (v)
+#define LANEMAX(v) (v)
+#define LANEMIN(v) (v)
 #endif
 
-/* One work item per PYB_W consecutive walkers of one group, work groups of
- * PYB_WCHUNK items (work group (g, c) = g cpg + c; the item's first walker
- * g n + (c PYB_WCHUNK + lid) PYB_W): the log-weight x = alpha_g logA (as
- * the host computes it), the weight w = wexp(x - mx_g) (mx_g: the group's
- * maximum of x, from the host) and per work group the fixed-point square
- * sum of floor(w^2 2^K) (scale = 2^K; integers: the same in any order). */
+/* One work item per chunk of PYB_CH consecutive walkers of one group (item
+ * = g cpi + c: group g, chunk c, walkers c PYB_CH .. of the group; PYB_W
+ * lanes at a time; no barriers): the log-weight x = alpha_g logA (as the
+ * host computes it), the weight w = wexp(x - mx_g) (mx_g: the group's
+ * maximum of x) and the chunk's fixed-point square sum of floor(w^2 2^K)
+ * (scale = 2^K; integers: the same in any order). */
 __kernel void lwd_weights(__global const real *logA, __global const double *alpha, __global const double *mx,
-                          __global double *w, __global long *qpart, const uint n, const uint cpg,
+                          __global double *w, __global long *qpart, const uint n, const uint cpi,
                           const double scale)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    __local long lq[PYB_WCHUNK];
-    const uint lid = get_local_id(0), wg = get_group_id(0);
-    const uint g = wg / cpg, c = wg % cpg;
-    const uint j0 = (c * PYB_WCHUNK + lid) * PYB_W;
-    const ulong i0 = (ulong)g * n + j0;
+    const uint it = get_global_id(0);
+    const uint g = it / cpi, c = it % cpi; /* (global size: exactly G cpi) */
+    const ulong base = (ulong)g * n;
     const double a = alpha[g], m = mx[g];
     long q = 0;
-    if (j0 + PYB_W <= n) { /* all lanes in the group */
-        const dblv wv = PYB_WEXPV(a * TO_DBLV(VLOADR(0, logA + i0)) - m);
-        VSTORED(wv, w + i0);
-        const lngv qv = TO_LNGV((wv * wv) * scale);
-        q = LANESUM(qv);
-    } else {
-        for (uint j = j0; j < n; j++) {
-            const double wi = pyb_wexp(a * (double)logA[(ulong)g * n + j] - m);
-            w[(ulong)g * n + j] = wi;
-            q += (long)((wi * wi) * scale);
+    for (uint j0 = c * PYB_CH; j0 < (c + 1) * PYB_CH && j0 < n; j0 += PYB_W) {
+        if (j0 + PYB_W <= n) { /* all lanes in the group */
+            const dblv wv = PYB_WEXPV(a * TO_DBLV(VLOADR(0, logA + base + j0)) - m);
+            VSTORED(wv, w + base + j0);
+            const lngv qv = TO_LNGV((wv * wv) * scale);
+            q += LANESUM(qv);
+        } else {
+            for (uint j = j0; j < n; j++) {
+                const double wi = pyb_wexp(a * (double)logA[base + j] - m);
+                w[base + j] = wi;
+                q += (long)((wi * wi) * scale);
+            }
         }
     }
-    lq[lid] = q;
-    barrier(CLK_LOCAL_MEM_FENCE);
-    if (lid == 0) {
-        long t = 0;
-        for (int l = 0; l < PYB_WCHUNK; l++) t += lq[l];
-        qpart[wg] = t;
+    qpart[it] = q;
+}
+
+/* ---------------------------------------------------------------------
+ * The resampling of one large group on the device (the block-by-block path,
+ * one group of n walkers): the numbers of Resampler._one_group, bit for bit.
+ * lwd_extremes -> lwd_stats (max, min) -> lwd_weights (mx from stats) ->
+ * lwd_cumsum -> lwd_offsets -> lwd_floors -> lwd_parents; the host reads
+ * the small stats and counts, then the parents. stats: [mx, mn, s1, sc, Q]
+ * (Q as the bits of a long).
+ * --------------------------------------------------------------------- */
+
+/* One work item per chunk of PYB_CH walkers (as lwd_weights, one group):
+ * the largest and smallest x = alpha logA of the chunk. Compares, not
+ * fmax/fmin (no NaN here; the same values). */
+__kernel void lwd_extremes(__global const real *logA, const double alpha, __global double *hi,
+                           __global double *lo, const uint n)
+{
+    const uint c = get_global_id(0);
+    if (c * PYB_CH >= n) return;
+    dblv hv = (dblv)(-INFINITY), lv = (dblv)(INFINITY);
+    double h = -INFINITY, l = INFINITY;
+    for (uint j0 = c * PYB_CH; j0 < (c + 1) * PYB_CH && j0 < n; j0 += PYB_W) {
+        if (j0 + PYB_W <= n) { /* lane-wise */
+            const dblv x = alpha * TO_DBLV(VLOADR(0, logA + j0));
+            hv = x > hv ? x : hv;
+            lv = x < lv ? x : lv;
+        } else {
+            for (uint j = j0; j < n; j++) {
+                const double x = alpha * (double)logA[j];
+                h = x > h ? x : h;
+                l = x < l ? x : l;
+            }
+        }
     }
+    const double xh = LANEMAX(hv), xl = LANEMIN(lv);
+    hi[c] = xh > h ? xh : h;
+    lo[c] = xl < l ? xl : l;
+}
+
+/* One work item: the extremes of the nparts chunks into stats[0], [1]. */
+__kernel void lwd_stats(__global const double *hi, __global const double *lo, const uint nparts,
+                        __global double *stats)
+{
+    double h = hi[0], l = lo[0];
+    for (uint k = 1; k < nparts; k++) {
+        h = hi[k] > h ? hi[k] : h;
+        l = lo[k] < l ? lo[k] : l;
+    }
+    stats[0] = h;
+    stats[1] = l;
+}
+
+/* One work item per block of PYB_CSB walkers (resample.CUMSUM_BLOCK): the
+ * sequential cumulative sums c_i = c_(i-1) + w_i within the block, and the
+ * block's total. */
+__kernel void lwd_cumsum(__global const double *w, __global double *c, __global double *tot, const uint n)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const uint b = get_global_id(0);
+    const uint lo = b * PYB_CSB, hi = min(lo + PYB_CSB, n);
+    double s = 0.0;
+    for (uint i = lo; i < hi; i++) {
+        s += w[i];
+        c[i] = s;
+    }
+    tot[b] = s;
+}
+
+/* One work item: the offsets off_b = off_(b-1) + tot_(b-1) (sequential),
+ * s1 = C_last, the fixed-point square sum Q of the nq parts, and the scale
+ * sc = n / s1 (one ulp lower when s1 sc > n) into stats[2..4]. */
+__kernel void lwd_offsets(__global const double *tot, __global double *off, const uint nb,
+                          __global const long *qpart, const uint nq, __global double *stats, const uint n)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    double o = 0.0;
+    off[0] = 0.0;
+    for (uint b = 1; b < nb; b++) {
+        o += tot[b - 1];
+        off[b] = o;
+    }
+    const double s1 = nb > 1 ? tot[nb - 1] + o : tot[0];
+    long q = 0;
+    for (uint k = 0; k < nq; k++) q += qpart[k];
+    double sc = (double)n / s1;
+    if (s1 * sc > (double)n) sc = nextafter(sc, 0.0);
+    stats[2] = s1;
+    stats[3] = sc;
+    stats[4] = as_double(q);
+}
+
+/* One work item per walker: E_i = floor(C_i sc + u), C_i = c_i + off of its
+ * block (block 0: c_i), E_last = n. */
+__kernel void lwd_floors(__global const double *c, __global const double *off, __global const double *stats,
+                         const double u, __global uint *E, const uint n)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    const uint i = get_global_id(0);
+    if (i >= n) return;
+    const uint b = i / PYB_CSB;
+    const double C = b ? c[i] + off[b] : c[i];
+    E[i] = (i + 1 == n) ? n : (uint)((C * stats[3]) + u);
+}
+
+/* One work item per chunk of PYB_CH walkers: walker i is the parent of the
+ * children E_(i-1) .. E_i - 1 (src[j] = i); per chunk the number of walkers
+ * without exactly one child (0 everywhere: the identity). */
+__kernel void lwd_parents(__global const uint *E, __global long *src, __global int *nonone, const uint n)
+{
+    const uint c = get_global_id(0);
+    const uint lo = c * PYB_CH, hi = min(lo + PYB_CH, n);
+    if (lo >= n) return;
+    int bad = 0;
+    uint e0 = lo ? E[lo - 1] : 0;
+    for (uint i = lo; i < hi; i++) {
+        const uint e1 = E[i];
+        for (uint j = e0; j < e1; j++) src[j] = (long)i;
+        bad += e1 - e0 != 1;
+        e0 = e1;
+    }
+    nonone[c] = bad;
 }
 
 /* The resampling of one group by one work item (lwd_blocks, local id 0),

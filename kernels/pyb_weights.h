@@ -69,7 +69,7 @@ __constant double PYB_EXP_T[64] = {
  * range conversion). */
 #define PYB_WEXP_BODY(D, L, CONV, GATHER)                        \
     {                                                            \
-        const D dc = fmax(d, (D)PYB_EXP_CUT);                    \
+        const D dc = d < (D)PYB_EXP_CUT ? (D)PYB_EXP_CUT : d;    \
         const D t = dc * PYB_EXP_INV;                            \
         const D nf = floor(t + 0.5);                             \
         const D r = (dc - nf * PYB_EXP_LHI) - nf * PYB_EXP_LLO;  \

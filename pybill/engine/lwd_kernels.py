@@ -25,8 +25,8 @@ __all__ = ["LWDKernels", "WCHUNK"]
 
 #: the largest work group of lwd_blocks (PYB_LWD_MAXL of kernels/lwd.cl)
 MAX_LOCAL = 256
-#: work items (of PYB_W walkers each) per work group of lwd_weights
-#: (PYB_WCHUNK of kernels/lwd.cl)
+#: walkers per work item of lwd_weights, lwd_extremes, lwd_parents
+#: (PYB_CH of kernels/lwd.cl)
 WCHUNK = 64
 
 
@@ -44,13 +44,13 @@ class LWDKernels:
         self.pop, self.G, self.n = pop, int(G), int(n)
         eng = pop.engine
         defs = {k: v for k, v in pop._defines.items() if k != "PYB_GATHER"}
-        self._prg = eng.program("lwd.cl", **defs)
+        self._prg = eng.program("lwd.cl", **defs, PYB_CSB=CUMSUM_BLOCK)
         self._wknl = cl.Kernel(self._prg, "lwd_weights")
         self._bknl = cl.Kernel(self._prg, "lwd_blocks")
         ctx = eng.context
         mf = cl.mem_flags
         N = pop.n
-        self._cpg = (n + WCHUNK * eng.width - 1) // (WCHUNK * eng.width)  # work groups per group
+        self._cpg = (n + WCHUNK - 1) // WCHUNK  # work items (chunks) per group
         self._scale = float(2.0 ** fixed_point_bits(n))
         self._w_host = np.empty(N)
         self._q_host = np.empty(G * self._cpg, np.int64)
@@ -60,6 +60,8 @@ class LWDKernels:
         self._mx = cl.Buffer(ctx, mf.READ_WRITE, G * 8)
         self._blk = None  # per-launch buffers of blocks(), sized for B blocks
         self._B = 0
+        self._og = None  # buffers and kernels of resample_one
+        self.src = None  # the parents of the last resample_one, on the device
 
     # ------------------------------------------------------------ weights
     def weights(self, alpha, mx):
@@ -72,11 +74,100 @@ class LWDKernels:
         cl.enqueue_copy(q, self._g8, np.ascontiguousarray(np.broadcast_to(alpha, (self.G,)), np.float64),
                         is_blocking=False)
         cl.enqueue_copy(q, self._mx, np.ascontiguousarray(mx, np.float64), is_blocking=False)
-        self._wknl(q, (self.G * self._cpg * WCHUNK,), (WCHUNK,), pop._buf["logA"], self._g8, self._mx, self._x, self._q,
+        self._wknl(q, (self.G * self._cpg,), None, pop._buf["logA"], self._g8, self._mx, self._x, self._q,
                    np.uint32(self.n), np.uint32(self._cpg), np.float64(self._scale))
         cl.enqueue_copy(q, self._w_host, self._x, is_blocking=False)
         cl.enqueue_copy(q, self._q_host, self._q)
         return self._w_host, self._q_host.reshape(self.G, self._cpg).sum(axis=1)
+
+    # ------------------------------------------------- one large group
+    def _one_group_buffers(self):
+        import pyopencl as cl
+        if self._og is not None:
+            return self._og
+        ctx, mf, N = self.pop.engine.context, cl.mem_flags, self.pop.n
+        nparts = self._cpg
+        nb = (N + CUMSUM_BLOCK - 1) // CUMSUM_BLOCK
+        npar = (N + WCHUNK - 1) // WCHUNK
+        self._og = og = {
+            "hi": cl.Buffer(ctx, mf.READ_WRITE, nparts * 8), "lo": cl.Buffer(ctx, mf.READ_WRITE, nparts * 8),
+            "stats": cl.Buffer(ctx, mf.READ_WRITE, 5 * 8), "c": cl.Buffer(ctx, mf.READ_WRITE, N * 8),
+            "tot": cl.Buffer(ctx, mf.READ_WRITE, nb * 8), "off": cl.Buffer(ctx, mf.READ_WRITE, nb * 8),
+            "E": cl.Buffer(ctx, mf.READ_WRITE, N * 4), "src": cl.Buffer(ctx, mf.READ_WRITE, N * 8),
+            "nonone": cl.Buffer(ctx, mf.READ_WRITE, npar * 4), "nb": nb, "npar": npar,
+            "stats_h": np.empty(5), "nonone_h": np.empty(npar, np.int32), "idx_h": np.empty(N, np.int64)}
+        for name in ("lwd_extremes", "lwd_stats", "lwd_cumsum", "lwd_offsets", "lwd_floors", "lwd_parents"):
+            og[name] = cl.Kernel(self._prg, name)
+        # every argument set once (a launch then sets only the uniform u)
+        logA, u32 = self.pop._buf, np.uint32
+        args = {"lwd_extremes": [None, None, og["hi"], og["lo"], u32(N)],
+                "lwd_stats": [og["hi"], og["lo"], u32(nparts), og["stats"]],
+                "lwd_cumsum": [self._x, og["c"], og["tot"], u32(N)],
+                "lwd_offsets": [og["tot"], og["off"], u32(nb), self._q, u32(nparts), og["stats"], u32(N)],
+                "lwd_floors": [og["c"], og["off"], og["stats"], np.float64(0.0), og["E"], u32(N)],
+                "lwd_parents": [og["E"], og["src"], og["nonone"], u32(N)]}
+        for name, a in args.items():
+            for i, x in enumerate(a):
+                if x is not None:
+                    og[name].set_arg(i, x)
+        og["wargs"] = False
+        return og
+
+    def resample_one(self, alpha: float, u: float):
+        """Systematic resampling of one group (G = 1) of the block just
+        advanced, on the device: the numbers of ``Resampler`` (one group),
+        bit for bit. alpha: the bias; u: the block's uniform.
+
+        Returns (mx, mn, s1, Q, identity, indices): the extremes of the
+        log-weights, the cumulative weight sum, the fixed-point square sum,
+        whether every walker has one child, and the parents (N,) int64 (a
+        buffer of this object, valid until the next call; None when all
+        log-weights are equal). ``self.src`` then holds the parents on the
+        device (``Population.gather(..., device_indices=)``)."""
+        import pyopencl as cl
+        if self.G != 1:
+            raise ValueError("resample_one needs one group")
+        pop, q = self.pop, self.pop.engine.queue
+        og = self._one_group_buffers()
+        N = pop.n
+        a = np.float64(alpha)
+        if og["wargs"] is not False and og["wargs"] != a:
+            raise ValueError("resample_one: alpha is fixed for the run")
+        logA = pop._buf["logA"]
+        ex, wk = og["lwd_extremes"], self._wknl
+        ex.set_arg(0, logA)  # (the population's current buffers: they alternate)
+        ex.set_arg(1, a)
+        if not og["wargs"]:  # (the weights kernel's arguments, once: mx from stats)
+            cl.enqueue_copy(q, self._g8, np.array([a]))
+            for i, x in enumerate((None, self._g8, og["stats"], self._x, self._q, np.uint32(N),
+                                   np.uint32(self._cpg), np.float64(self._scale))):
+                if x is not None:
+                    wk.set_arg(i, x)
+            og["wargs"] = a
+        wk.set_arg(0, logA)
+        og["lwd_floors"].set_arg(3, np.float64(u))
+        enq = cl.enqueue_nd_range_kernel
+        enq(q, ex, (self._cpg,), None)
+        enq(q, og["lwd_stats"], (1,), None)
+        enq(q, wk, (self._cpg,), None)
+        enq(q, og["lwd_cumsum"], (og["nb"],), None)
+        enq(q, og["lwd_offsets"], (1,), None)
+        enq(q, og["lwd_floors"], (N,), None)
+        enq(q, og["lwd_parents"], (og["npar"],), None)
+        st, no = og["stats_h"], og["nonone_h"]
+        cl.enqueue_copy(q, no, og["nonone"], is_blocking=False)
+        cl.enqueue_copy(q, st, og["stats"])
+        mx, mn, s1 = float(st[0]), float(st[1]), float(st[2])
+        Q = int(st[4:5].view(np.int64)[0])
+        self.src = og["src"]
+        if mn == mx:
+            return mx, mn, s1, Q, True, None
+        ident = not no.any()
+        if ident:
+            return mx, mn, s1, Q, True, None
+        idx = og["idx_h"]
+        cl.enqueue_copy(q, idx, og["src"])
+        return mx, mn, s1, Q, False, idx
 
     # ------------------------------------------------------------- blocks
     def _block_buffers(self, B):

@@ -257,12 +257,15 @@ class Population:
         self._lazy.recorded(rows, self._lazy.gen)
 
     # ------------------------------------------------------------------- API
-    def advance(self, steps: int, out=None):
+    def advance(self, steps: int, out=None, read: bool = True):
         """Advance every walker by ``steps`` collisions (map, tangent map, noise,
         history). Returns the log-stretch (N,) float64 of each walker's tangent
         vector over these steps (natural log; None when tangent=False).
         out: optional (N,) float64 C-contiguous array to receive it (reused
-        by a caller that wants no allocation per block; returned)."""
+        by a caller that wants no allocation per block; returned).
+        read=False: the log-stretch stays on the device (for kernels that
+        use it there, ``pybill.engine.lwd_kernels``); returns None without
+        waiting for the device."""
         import pyopencl as cl
         steps = _int_arg("steps", steps)
         eng = self.engine
@@ -315,6 +318,8 @@ class Population:
             self._track_r = min(steps // self.history_every, self.history_len)
         if not self.tangent:
             q.finish()
+            return None
+        if not read:
             return None
         if out is not None:
             if not (isinstance(out, np.ndarray) and out.shape == (self.n,) and out.dtype == np.float64
@@ -384,7 +389,7 @@ class Population:
             import pyopencl as cl
             cl.enqueue_copy(self.engine.queue, new["ids"], self._ids_host, is_blocking=False)
 
-    def gather(self, indices, ids=None, check=True):
+    def gather(self, indices, ids=None, check=True, device_indices=None):
         """Replace the population by old[indices], copied on the device.
 
         indices: (N_new,) integers in [0, N). Each new walker keeps its
@@ -396,6 +401,9 @@ class Population:
         walker then does not depend on its slot). check=False skips the
         range check of ``indices`` (a caller whose indices are in range by
         construction, e.g. the LWD's resampler; O(N) per block).
+        device_indices: optional device buffer (int64) already holding
+        ``indices`` (computed there, ``pybill.engine.lwd_kernels``): no upload;
+        it must stay unchanged until the next advance has run.
 
         At the same size the copy itself runs inside the next ``advance``
         launch (PYB_GATHER in walkers.cl); ``to_host``, another gather or an
@@ -420,7 +428,9 @@ class Population:
         src, src_b = self._src
         if self._src_evt is not None:
             self._src_evt.wait()  # (the previous copy out of src; normally long done)
-        if nn == npad and nn >= 65536 and idx.dtype == np.int64 and idx.flags.c_contiguous:
+        if device_indices is not None and nn == npad:  # (already there)
+            src_b, self._src_evt = device_indices, None
+        elif nn == npad and nn >= 65536 and idx.dtype == np.int64 and idx.flags.c_contiguous:
             # large and unpadded: straight from the caller's array, not
             # blocking (the array is kept alive until the copy is done)
             self._src_evt = cl.enqueue_copy(q, src_b, idx, is_blocking=False)

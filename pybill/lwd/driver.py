@@ -80,6 +80,10 @@ RING_BUDGET = 4_000_000
 #: walkers per table up to which whole blocks run on the device, many per
 #: launch (``pybill.engine.lwd_kernels``; one work group per table)
 DEVICE_BLOCKS_MAX_WALKERS = 8192
+#: larger runs of one table (systematic): the whole resampling of each block
+#: on the device (``LWDKernels.resample_one``; False: the cumulative
+#: weights, floors and parents in numpy -- the same numbers)
+DEVICE_RESAMPLING = True
 #: walker-collisions per launch of whole blocks (a few tenths of a second on
 #: one CPU core): blocks per launch = this // (N tau), at least 1
 DEVICE_BLOCKS_WORK = 1 << 24
@@ -363,6 +367,8 @@ class LWD:
         kern = self._device_blocks(pop)  # whole blocks on the device, or None
         wk = self._device_weights(pop) if kern is None else None  # else: the weights of each block there
         weights = None if wk is None else (lambda mx: wk.weights(self.alpha, mx))
+        one = (DEVICE_RESAMPLING and wk is not None and self.groups.G == 1 and self.method == "systematic"
+               and self._pop._npad == self.groups.N)  # the whole resampling of each block there
         whole = True  # the state is that of the end of a block
         done = 0
         try:
@@ -378,20 +384,27 @@ class LWD:
                     yield from states
                     continue
                 t0 = time.perf_counter()
-                A = pop.advance(self.tau, out=self._A) if self._A is not None else pop.advance(self.tau)
+                if one:
+                    pop.advance(self.tau, read=False)
+                else:
+                    A = pop.advance(self.tau, out=self._A) if self._A is not None else pop.advance(self.tau)
                 t1 = time.perf_counter()
+                if one:
+                    r = self._resample_one(wk)
+                else:
+                    scale_into(A, alpha_w, self._x)
+                    r = self._resampler(self._x, GroupUniforms(self.seed, self._words, self.groups.sizes,
+                                                               self._block), weights=weights)
+                t2 = time.perf_counter()
                 if host_hist:
                     self._hist.push(*(pop.tracked() if tracking else pop.history(slots)))
-                t2 = time.perf_counter()
-                scale_into(A, alpha_w, self._x)
-                r = self._resampler(self._x, GroupUniforms(self.seed, self._words, self.groups.sizes, self._block),
-                                    weights=weights)
                 t3 = time.perf_counter()
                 if not r.identity:
                     # (no copy when nobody was cloned: walkers keep their ids/noise)
                     # (our own indices, in range by construction: no check)
                     pop.gather(r.indices, **gkw, **({} if self._keyed is None
-                                                    else {"ids": self._keyed.after_resample(r.indices)}))
+                                                    else {"ids": self._keyed.after_resample(r.indices)}),
+                               **({"device_indices": wk.src} if one else {}))
                     take_into(self._anc, r.indices, self._anc_spare)
                     self._anc, self._anc_spare = self._anc_spare, self._anc
                 t4 = time.perf_counter()
@@ -400,8 +413,8 @@ class LWD:
                 done += 1
                 self._maybe_checkpoint(done == n_blocks)
                 T["advance"] += t1 - t0
-                T["history"] += t2 - t1
-                T["resample"] += t3 - t2
+                T["resample"] += t2 - t1
+                T["history"] += t3 - t2
                 T["gather"] += t4 - t3
                 T["other"] += time.perf_counter() - t4
                 yield st
@@ -424,6 +437,16 @@ class LWD:
         if (self.checkpoint_every and self._block % self.checkpoint_every == 0) or (
                 self.checkpoint_seconds and time.monotonic() - self._ck_time >= self.checkpoint_seconds):
             self.checkpoint(complete=complete)
+
+    def _resample_one(self, kern):
+        """The block's resampling on the device (one group, systematic:
+        ``LWDKernels.resample_one``), as a Resampled with the numbers of
+        ``Resampler``."""
+        n = self.n_walkers
+        u = GroupUniforms(self.seed, self._words, self.groups.sizes, self._block).random(1)[0]
+        mx, mn, s1, Q, ident, idx = kern.resample_one(self.alpha[0], u)
+        lm, ess = block_stats(np.array([mx]), np.array([s1]), np.array([Q]), n, np.array([mn == mx]))
+        return Resampled(self._resampler._arange if ident else idx, lm, ess, ident)
 
     def _device_weights(self, pop):
         """LWDKernels for the weights of the per-block path (engine
