@@ -213,6 +213,27 @@ __kernel void lwd_parents(__global const uint *E, __global long *src, __global i
     nonone[c] = bad;
 }
 
+/* One work item per chunk of PYB_CH children: their ancestors
+ * anc2[j] = anc[src[j]], and the chunk's number of j with anc2[j] !=
+ * anc2[j - 1] (from anc and src, not from another item's output): with
+ * sorted ancestors, the distinct ones are 1 + the sum over the chunks. */
+__kernel void lwd_ancestry(__global const long *src, __global const int *anc, __global int *anc2,
+                           __global int *steps, const uint n)
+{
+    const uint c = get_global_id(0);
+    const uint lo = c * PYB_CH, hi = min(lo + PYB_CH, n);
+    if (lo >= n) return;
+    int d = 0;
+    int prev = lo ? anc[src[lo - 1]] : 0;
+    for (uint j = lo; j < hi; j++) {
+        const int a = anc[src[j]];
+        anc2[j] = a;
+        d += j && a != prev;
+        prev = a;
+    }
+    steps[c] = d;
+}
+
 /* The resampling of one group by one work item (lwd_blocks, local id 0),
  * as Resampler (resample.py): cumulative weights in place of the weights
  * in x[0..n), the fixed-point square sum, the floors E_i = floor(C_i sc + u)

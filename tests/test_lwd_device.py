@@ -161,3 +161,34 @@ def test_checkpoints_end_the_launches(tmp_path, monkeypatch):
     assert part._block == 30 and part._ck_block == 30
     again = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(path), resume=True, **kw)
     _same(again.run(17, progress_bar=False), ref)
+
+
+def test_resampling_on_the_device_equals_numpy(monkeypatch, tmp_path):
+    """A run of one large table resamples on the device (extremes, weights,
+    blocked cumulative weights, floors, parents, ancestry: LWDKernels
+    .resample_one); with DEVICE_RESAMPLING off the numpy resampler does it:
+    the same bits, snapshot and resume included, also across cumulative
+    blocks (CUMSUM_BLOCK made small)."""
+    import importlib
+    from pybill.lwd import NpzBackend
+    from pybill.engine import lwd_kernels
+    rs = importlib.import_module("pybill.lwd.resample")
+    monkeypatch.setattr(rs, "CUMSUM_BLOCK", 4096)
+    monkeypatch.setattr(lwd_kernels, "CUMSUM_BLOCK", 4096)
+    n = 3 * 4096 + 1000  # (> DEVICE_BLOCKS_MAX_WALKERS: block by block)
+    kw = dict(n_walkers=n, tau=2, seed=9, history_len=20, history_walkers=500, engine=engine(), warmup=2)
+    dev = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(tmp_path / "a.npz"), checkpoint_every=7, **kw)
+    a = dev.run(15, progress_bar=False)
+    assert dev._anc_on_device and dev._kern.src is not None  # (the device resampled)
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING", False)
+    b = LWD(squash(0.6, 1.6), -1.0, **kw).run(15, progress_bar=False)
+    _same(a, b)
+    with np.load(tmp_path / "a.npz") as z:
+        anc_dev = z["ancestor"]
+    host = LWD(squash(0.6, 1.6), -1.0, **kw)
+    host.run(15, progress_bar=False)
+    assert np.array_equal(anc_dev, host.snapshot()["ancestor"])
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING", True)
+    again = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(tmp_path / "a.npz"), resume=True, **kw)
+    assert again._block == 15
+    _same(again.run(6, progress_bar=False), LWD(squash(0.6, 1.6), -1.0, **kw).run(21, progress_bar=False))

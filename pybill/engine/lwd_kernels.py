@@ -95,8 +95,10 @@ class LWDKernels:
             "tot": cl.Buffer(ctx, mf.READ_WRITE, nb * 8), "off": cl.Buffer(ctx, mf.READ_WRITE, nb * 8),
             "E": cl.Buffer(ctx, mf.READ_WRITE, N * 4), "src": cl.Buffer(ctx, mf.READ_WRITE, N * 8),
             "nonone": cl.Buffer(ctx, mf.READ_WRITE, npar * 4), "nb": nb, "npar": npar,
+            "steps": cl.Buffer(ctx, mf.READ_WRITE, npar * 4), "steps_h": np.empty(npar, np.int32),
             "stats_h": np.empty(5), "nonone_h": np.empty(npar, np.int32), "idx_h": np.empty(N, np.int64)}
-        for name in ("lwd_extremes", "lwd_stats", "lwd_cumsum", "lwd_offsets", "lwd_floors", "lwd_parents"):
+        for name in ("lwd_extremes", "lwd_stats", "lwd_cumsum", "lwd_offsets", "lwd_floors", "lwd_parents",
+                     "lwd_ancestry"):
             og[name] = cl.Kernel(self._prg, name)
         # every argument set once (a launch then sets only the uniform u)
         logA, u32 = self.pop._buf, np.uint32
@@ -168,6 +170,33 @@ class LWDKernels:
         idx = og["idx_h"]
         cl.enqueue_copy(q, idx, og["src"])
         return mx, mn, s1, Q, False, idx
+
+    def ancestry(self, anc):
+        """The ancestors after the last ``resample_one`` on the device, from
+        ``anc`` (N,) int32 (host: uploaded once; then kept on the device,
+        ``ancestors_host`` reads it back): returns their number of distinct
+        values (sorted ancestors: systematic resampling). Unchanged by an
+        identity step (its parents are the identity)."""
+        import pyopencl as cl
+        og = self._one_group_buffers()
+        q, ctx, N = self.pop.engine.queue, self.pop.engine.context, self.pop.n
+        if og.get("anc") is None:
+            og["anc"] = cl.Buffer(ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR,
+                                  hostbuf=np.ascontiguousarray(anc, np.int32))
+            og["anc2"] = cl.Buffer(ctx, cl.mem_flags.READ_WRITE, N * 4)
+        knl = og["lwd_ancestry"]
+        knl(q, (og["npar"],), None, og["src"], og["anc"], og["anc2"], og["steps"], np.uint32(N))
+        og["anc"], og["anc2"] = og["anc2"], og["anc"]
+        cl.enqueue_copy(q, og["steps_h"], og["steps"])
+        return 1 + int(og["steps_h"].sum())
+
+    def ancestors_host(self, out):
+        """Copy the device's ancestors (after ``ancestry``) into out (N,)
+        int32; returns out (unchanged when ``ancestry`` never ran)."""
+        import pyopencl as cl
+        if self._og is not None and self._og.get("anc") is not None:
+            cl.enqueue_copy(self.pop.engine.queue, out, self._og["anc"])
+        return out
 
     # ------------------------------------------------------------- blocks
     def _block_buffers(self, B):

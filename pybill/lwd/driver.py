@@ -214,6 +214,7 @@ class LWD:
         self._snap_cache = None  # (block, snapshot) read at that block
         self._kern = None  # LWDKernels of the engine population (weights, whole blocks)
         self._anc_count = None  # ancestors of a block run on the device (while it is recorded)
+        self._anc_on_device = False  # the ancestry lives on the device (LWDKernels.ancestry)
         if resume:
             self._resume()
 
@@ -405,10 +406,16 @@ class LWD:
                     pop.gather(r.indices, **gkw, **({} if self._keyed is None
                                                     else {"ids": self._keyed.after_resample(r.indices)}),
                                **({"device_indices": wk.src} if one else {}))
-                    take_into(self._anc, r.indices, self._anc_spare)
-                    self._anc, self._anc_spare = self._anc_spare, self._anc
+                    if one:  # (the ancestry on the device too; self._anc read back when needed)
+                        self._anc_count = np.array([wk.ancestry(self._anc)])
+                        self._anc_on_device = True
+                    else:
+                        take_into(self._anc, r.indices, self._anc_spare)
+                        self._anc, self._anc_spare = self._anc_spare, self._anc
                 t4 = time.perf_counter()
                 st = self._record(r.log_mean_w, r.ess)
+                if not self._anc_on_device:
+                    self._anc_count = None
                 whole = True
                 done += 1
                 self._maybe_checkpoint(done == n_blocks)
@@ -548,10 +555,16 @@ class LWD:
                 "ids": np.asarray(st.ids), "table_index": np.asarray(self.groups.gid, dtype=np.int32),
                 "step": np.int64(st.step), "block": np.int64(self._block),
                 "history_k": hk, "history_p": hp, "history_slots": self.history_slots,
-                "ancestor": self._anc.copy(),
+                "ancestor": self._ancestors_now().copy(),
                 **({} if self._keyed is None else {"id_counter": self._keyed.counters.copy()})}
         self._snap_cache = (self._block, snap)
         return snap
+
+    def _ancestors_now(self) -> np.ndarray:
+        """(N,) int32 ancestors, read back from the device when they live there."""
+        if self._anc_on_device:
+            self._kern.ancestors_host(self._anc)
+        return self._anc
 
     def ancestors(self) -> np.ndarray:
         """(G,) number of distinct initial walkers with surviving descendants."""
