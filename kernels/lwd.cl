@@ -40,6 +40,7 @@ typedef long8 lngv;
 #define TO_DBLV(x) convert_double8(x)
 #define TO_LNGV(x) convert_long8(x)
 #define VSTORED(v, p) vstore8((v), 0, (p))
+#define VLOADD(p) vload8(0, (p))
 #define LANESUM(v) ((v).s0 + (v).s1 + (v).s2 + (v).s3 + (v).s4 + (v).s5 + (v).s6 + (v).s7)
 #define PYB_MX(a, b) ((a) > (b) ? (a) : (b))
 #define PYB_MN(a, b) ((a) < (b) ? (a) : (b))
@@ -54,6 +55,7 @@ typedef long lngv;
 #define TO_DBLV(x) ((double)(x))
 #define TO_LNGV(x) ((long)(x))
 #define VSTORED(v, p) (*(p) = (v))
+#define VLOADD(p) (*(p))
 #define LANESUM(v) (v)
 #define LANEMAX(v) (v)
 #define LANEMIN(v) (v)
@@ -404,7 +406,14 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
         if (!flags) {
             /* 3. the weights */
             const double mx = lmx;
-            for (uint j = lid; j < nw; j += L) x[j] = pyb_wexp(x[j] - mx);
+            for (uint c = lid; c < nch; c += L) { /* PYB_W lanes at a time */
+                const uint j0 = c * PYB_W;
+                if (j0 + PYB_W <= nw) {
+                    VSTORED(PYB_WEXPV(VLOADD(x + j0) - mx), x + j0);
+                } else {
+                    for (uint j = j0; j < nw; j++) x[j] = pyb_wexp(x[j] - mx);
+                }
+            }
             barrier(CLK_GLOBAL_MEM_FENCE | CLK_LOCAL_MEM_FENCE);
             /* 4. the resampling */
             if (lid == 0) {

@@ -6,23 +6,24 @@ walkers, table (0.6, 1.6), tangent vectors and noise), side by side.
     python scripts/bench_lwd.py --walkers 100000 --tau 10 --reps 3
     python scripts/bench_lwd.py --paper-only
 
-For each tau: the CLI runs ``--collisions`` collisions (long) and ``--short``
-collisions; the difference of their wall times is the cost of the extra
-collisions without start-up, engine build and the final write. The short
-run is at least as long as the CLI's default history (m = 100 collisions),
-so that both runs write files of the same size (a shorter one writes fewer
-history rows, and that difference of one-off costs would be counted as
-collisions). The bare
-engine does the same extra collisions (``Population.advance(tau)`` per
-block, in this process, on the same device), starting from the short run's
-final walkers: a collision's cost depends on where the walkers are, and
-LWD at alpha = -1 moves them (to the bottom arc's bouncing orbits). Printed: both marginal rates
-(walker-collisions/s), their ratio LWD/bare, the CLI's peak memory, the
-final-file write, and from an in-process run of the driver its host cost per
-walker per block (ns: resampling, history, bookkeeping) and what it implies
-for a device 100x faster than this one (the fraction of time such a device
-would wait on the host). Repetitions alternate bare and LWD; the median is
-printed. On a shared machine only ratios measured side by side mean much.
+For each tau: the CLI runs ``--collisions`` collisions (long, default 500)
+and ``--short`` collisions (100); the difference of their wall times is the
+cost of the extra collisions without start-up, engine build and the final
+write. The short run is at least as long as the CLI's default history
+(m = 100 collisions), so that both runs write files of the same size. The
+bare engine does the same extra collisions (``Population.advance(tau)`` per
+block, on the same device) in a fresh process too, starting from the short
+run's final walkers: a collision's cost depends on where the walkers are,
+and LWD at alpha = -1 moves them (to the bottom arc's bouncing orbits).
+Each repetition is one side-by-side pair (long, short, bare); the printed
+LWD/bare is the median of the pairs' ratios, each pair's shown too.
+Printed as well: both marginal rates (walker-collisions/s, medians), the
+CLI's peak memory, the final file, and from an in-process run of the driver
+its time outside the advance per walker per block (ns: resampling -- its
+kernels included where it runs on the device --, history, bookkeeping) and
+what that would mean next to a device 100x faster than this one if all of
+it stayed (the fraction of time such a device would wait). On a shared
+machine only ratios measured side by side mean much.
 """
 from __future__ import annotations
 
@@ -96,16 +97,27 @@ def median(x):
     return float(np.median(np.asarray(x)))
 
 
+def bare_subprocess(walkers, steps, tau, start_file, device=None):
+    """Seconds of the bare engine (``bare_seconds``) in a fresh process, as
+    the CLI runs in one: a process's speed varies on this kind of machine
+    (by up to 15 % from one process to the next), so both sides pay it."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--bare-worker", start_file, str(walkers), str(steps), str(tau)]
+    if device:
+        cmd += ["--device", device]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return float(out.split()[-1])
+
+
 def bench(eng, table, walkers, long, short, tau, reps, device, tmp):
     extra_coll = walkers * (long - short)
-    bare, lwd, mem, fin = [], [], [], []
+    bare, lwd, mem, fin, ratios = [], [], [], [], []
     for _ in range(reps):
         tl, ml = cli_run(walkers, long, tau, os.path.join(tmp, "l.npz"), device)
         ts, _ = cli_run(walkers, short, tau, os.path.join(tmp, "s.npz"), device)
         lwd.append(tl - ts)
-        with np.load(os.path.join(tmp, "s.npz")) as z:  # the walkers where the extra collisions begin
-            start = (z["k"], z["p"])
-        bare.append(bare_seconds(eng, table, walkers, long - short, tau, start))
+        # the walkers where the extra collisions begin: the short run's final ones
+        bare.append(bare_subprocess(walkers, long - short, tau, os.path.join(tmp, "s.npz"), device))
+        ratios.append(bare[-1] / lwd[-1])
         mem.append(ml)
         fin.append(tl)
     rb, rl = extra_coll / median(bare), extra_coll / median(lwd)
@@ -114,14 +126,15 @@ def bench(eng, table, walkers, long, short, tau, reps, device, tmp):
     wait = ns / (ns + dev_ns / 100.0)
     size = os.path.getsize(os.path.join(tmp, "l.npz")) / 2**20
     print(f"N={walkers:>8} tau={tau:>3} collisions {short}->{long}: bare {rb:9.3g}/s  LWD (CLI) {rl:9.3g}/s  "
-          f"LWD/bare = {rl / rb:5.2f}   CLI wall {median(fin):6.2f} s, peak {median(mem):6.0f} MB, "
+          f"LWD/bare = {median(ratios):5.2f} (median of {reps} side-by-side pairs: "
+          f"{', '.join(f'{r:.2f}' for r in ratios)})   CLI wall {median(fin):6.2f} s, peak {median(mem):6.0f} MB, "
           f"file {size:5.1f} MB", flush=True)
-    print(f"{'':>14} host {ns:6.1f} ns/walker/block (device {dev_ns:6.1f}); a device 100x faster would wait "
-          f"{100 * wait:4.1f}% of the time on the host", flush=True)
+    print(f"{'':>14} outside the advance {ns:6.1f} ns/walker/block (bare advance {dev_ns:6.1f}); if all of it "
+          f"stayed, a device 100x faster would wait {100 * wait:4.1f}% of the time", flush=True)
     print(f"{'':>14} one checkpoint (read back, atomic write, fsync) {ck:5.2f} s = {100 * ck / 60:4.1f}% of the "
           f"CLI's default 60 s between checkpoints; {100 * ck / (median(lwd) * long / (long - short)):4.1f}% of "
           f"this {long}-collision run", flush=True)
-    return rl / rb
+    return median(ratios)
 
 
 def paper(eng, table, walkers, steps, reps, device, tmp):
@@ -141,8 +154,8 @@ def paper(eng, table, walkers, steps, reps, device, tmp):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--walkers", type=int, default=1_000_000)
-    ap.add_argument("--collisions", "--steps", dest="steps", type=int, default=300,
-                    help="collisions of the long run (default 300)")
+    ap.add_argument("--collisions", "--steps", dest="steps", type=int, default=500,
+                    help="collisions of the long run (default 500)")
     ap.add_argument("--short", type=int, default=100, help="collisions of the short run (default 100, the "
                                                              "CLI's default history)")
     ap.add_argument("--tau", type=int, nargs="*", default=[10, 1])
@@ -150,7 +163,17 @@ def main():
     ap.add_argument("--device", default=None)
     ap.add_argument("--paper-only", action="store_true")
     ap.add_argument("--no-paper", action="store_true")
+    ap.add_argument("--bare-worker", nargs=4, metavar=("START", "N", "STEPS", "TAU"), help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.bare_worker:  # (one bare-engine timing, in its own process: bare_subprocess)
+        import pybill as pb
+        from pybill.engine import Engine
+        f, n, steps, tau = a.bare_worker
+        with np.load(f) as z:
+            start = (z["k"], z["p"])
+        print(bare_seconds(Engine(device=a.device, precision="double"), pb.squash(0.6, 1.6), int(n), int(steps),
+                           int(tau), start))
+        return
     import pybill as pb
     from pybill.engine import Engine
     eng = Engine(device=a.device, precision="double")

@@ -107,7 +107,10 @@ def _both(monkeypatch, system, alpha, blocks, **kw):
     assert run._kern is not None and run._device_blocks(run.population) is not None  # (the device path ran)
     monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 0)
     b = LWD(system, alpha, **kw).run(blocks, progress_bar=False)
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING_MIN_WALKERS", 0)  # (block by block, weights on the device)
+    c = LWD(system, alpha, **kw).run(blocks, progress_bar=False)
     monkeypatch.undo()
+    _same(b, c)
     return a, b
 
 
@@ -175,6 +178,7 @@ def test_resampling_on_the_device_equals_numpy(monkeypatch, tmp_path):
     rs = importlib.import_module("pybill.lwd.resample")
     monkeypatch.setattr(rs, "CUMSUM_BLOCK", 4096)
     monkeypatch.setattr(lwd_kernels, "CUMSUM_BLOCK", 4096)
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING_MIN_WALKERS", 0)  # (this small run too)
     n = 3 * 4096 + 1000  # (> DEVICE_BLOCKS_MAX_WALKERS: block by block)
     kw = dict(n_walkers=n, tau=2, seed=9, history_len=20, history_walkers=500, engine=engine(), warmup=2)
     dev = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(tmp_path / "a.npz"), checkpoint_every=7, **kw)

@@ -244,18 +244,21 @@ def case_lwd(make):
 
 def case_lwd_paths(make):
     """LWD on a billiard table through both device paths: whole blocks in one
-    launch (lwd_blocks) and block by block (advance, lwd_weights, gather)"""
+    launch (lwd_blocks) and block by block (advance, the resampling kernels
+    of LWDKernels.resample_one and ancestry, the fused gather)"""
     import pybill.lwd.driver as driver
     from pybill.geometry import squash
     from pybill.lwd import LWD
     out = {}
-    for name, most in (("blocks", driver.DEVICE_BLOCKS_MAX_WALKERS), ("per_block", 0)):
-        old, driver.DEVICE_BLOCKS_MAX_WALKERS = driver.DEVICE_BLOCKS_MAX_WALKERS, most
+    for name, most, least in (("blocks", driver.DEVICE_BLOCKS_MAX_WALKERS, driver.DEVICE_RESAMPLING_MIN_WALKERS),
+                              ("per_block", 0, 0)):  # (per block: the resampling kernels too)
+        saved = driver.DEVICE_BLOCKS_MAX_WALKERS, driver.DEVICE_RESAMPLING_MIN_WALKERS
+        driver.DEVICE_BLOCKS_MAX_WALKERS, driver.DEVICE_RESAMPLING_MIN_WALKERS = most, least
         try:
             r = LWD(squash(0.6, 1.6), -1.0, n_walkers=100, eps=1e-2, seed=4, tau=1, warmup=2, history_len=3,
                     engine=make(1)).run(12, progress_bar=False)
         finally:
-            driver.DEVICE_BLOCKS_MAX_WALKERS = old
+            driver.DEVICE_BLOCKS_MAX_WALKERS, driver.DEVICE_RESAMPLING_MIN_WALKERS = saved
         for key in ("Lambda", "log_mean_w", "ess", "k", "p", "v", "history_k"):
             out[f"{name}_{key}"] = np.asarray(getattr(r, key))
     return out

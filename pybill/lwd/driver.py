@@ -84,6 +84,9 @@ DEVICE_BLOCKS_MAX_WALKERS = 8192
 #: on the device (``LWDKernels.resample_one``; False: the cumulative
 #: weights, floors and parents in numpy -- the same numbers)
 DEVICE_RESAMPLING = True
+#: walkers from which the block-by-block path computes the weights (and,
+#: for one table, the whole resampling) on the device
+DEVICE_RESAMPLING_MIN_WALKERS = 1 << 16
 #: walker-collisions per launch of whole blocks (a few tenths of a second on
 #: one CPU core): blocks per launch = this // (N tau), at least 1
 DEVICE_BLOCKS_WORK = 1 << 24
@@ -366,7 +369,8 @@ class LWD:
         if tracking and getattr(pop, "_track", None) is None:
             pop.track(slots)  # (read with each advance, no extra sync)
         kern = self._device_blocks(pop)  # whole blocks on the device, or None
-        wk = self._device_weights(pop) if kern is None else None  # else: the weights of each block there
+        wk = (self._device_weights(pop) if kern is None and self.groups.N >= DEVICE_RESAMPLING_MIN_WALKERS
+              else None)  # the weights of each block on the device (numpy below: launches cost more)
         weights = None if wk is None else (lambda mx: wk.weights(self.alpha, mx))
         one = (DEVICE_RESAMPLING and wk is not None and self.groups.G == 1 and self.method == "systematic"
                and self._pop._npad == self.groups.N)  # the whole resampling of each block there
