@@ -20,10 +20,12 @@ LWD/bare is the median of the pairs' ratios, each pair's shown too.
 Printed as well: both marginal rates (walker-collisions/s, medians), the
 CLI's peak memory, the final file, and from an in-process run of the driver
 its time outside the advance per walker per block (ns: resampling -- its
-kernels included where it runs on the device --, history, bookkeeping) and
-what that would mean next to a device 100x faster than this one if all of
-it stayed (the fraction of time such a device would wait). On a shared
-machine only ratios measured side by side mean much.
+kernels included where it runs on the device --, history, bookkeeping), the
+host's own CPU time per walker per block (the main thread's: launches,
+Python, numpy, read-backs; not the device's threads) and what that means
+next to a device 100x faster than this one (the fraction of time such a
+device would wait on the host). On a shared machine only ratios measured
+side by side mean much.
 """
 from __future__ import annotations
 
@@ -71,26 +73,35 @@ def bare_seconds(eng, table, walkers, steps, tau, start=None):
 
 
 def host_cost(eng, table, walkers, steps, tau, tmp):
-    """(ns per walker per block on the host, from the driver's own timing:
-    resampling, history, ancestry and records, the gather call's host side;
-    seconds of one checkpoint: read back + atomic write + fsync)."""
+    """(ns per walker per block outside the advance, wall: resampling --
+    device kernels included where it runs there --, history, ancestry,
+    records, the gather call; ns per walker per block of the host's own CPU
+    time, the main thread's, advance launches included: what a faster device
+    would wait on; seconds of one checkpoint: read back + atomic write +
+    fsync)."""
     from pybill.lwd import LWD, NpzBackend
     lwd = LWD(table, -1.0, n_walkers=walkers, tau=tau, engine=eng, seed=1,
               backend=NpzBackend(os.path.join(tmp, "h.npz")))
     lwd.population.advance(tau)
     blocks = max(1, steps // tau)
     it = lwd.sample(blocks + 1)
-    for _ in range(blocks):
+    next(it)  # (kernel builds outside the timing)
+    for k in lwd.timing:
+        lwd.timing[k] = 0.0
+    c0 = time.thread_time()
+    for _ in range(blocks - 1):
         next(it)
+    cpu = time.thread_time() - c0
     T = dict(lwd.timing)
-    host = T["history"] + T["resample"] + T["other"] + T["gather"]
+    outside = T["history"] + T["resample"] + T["other"] + T["gather"]
     next(it)
     lwd._snap_cache = None
     t0 = time.perf_counter()
     lwd.checkpoint()
     ck = time.perf_counter() - t0
     it.close()
-    return 1e9 * host / (walkers * blocks), ck
+    n = walkers * max(blocks - 1, 1)
+    return 1e9 * outside / n, 1e9 * cpu / n, ck
 
 
 def median(x):
@@ -121,16 +132,17 @@ def bench(eng, table, walkers, long, short, tau, reps, device, tmp):
         mem.append(ml)
         fin.append(tl)
     rb, rl = extra_coll / median(bare), extra_coll / median(lwd)
-    ns, ck = host_cost(eng, table, walkers, min(long - short, 20 * tau), tau, tmp)
+    ns, cpu_ns, ck = host_cost(eng, table, walkers, min(long - short, 20 * tau), tau, tmp)
     dev_ns = 1e9 * tau / rb  # device ns per walker per block (bare engine)
-    wait = ns / (ns + dev_ns / 100.0)
+    wait = cpu_ns / (cpu_ns + dev_ns / 100.0)
     size = os.path.getsize(os.path.join(tmp, "l.npz")) / 2**20
     print(f"N={walkers:>8} tau={tau:>3} collisions {short}->{long}: bare {rb:9.3g}/s  LWD (CLI) {rl:9.3g}/s  "
           f"LWD/bare = {median(ratios):5.2f} (median of {reps} side-by-side pairs: "
           f"{', '.join(f'{r:.2f}' for r in ratios)})   CLI wall {median(fin):6.2f} s, peak {median(mem):6.0f} MB, "
           f"file {size:5.1f} MB", flush=True)
-    print(f"{'':>14} outside the advance {ns:6.1f} ns/walker/block (bare advance {dev_ns:6.1f}); if all of it "
-          f"stayed, a device 100x faster would wait {100 * wait:4.1f}% of the time", flush=True)
+    print(f"{'':>14} outside the advance {ns:6.1f} ns/walker/block (bare advance {dev_ns:6.1f}); host CPU "
+          f"{cpu_ns:5.2f} ns/walker/block: a device 100x faster would wait {100 * wait:4.1f}% of the time on the "
+          f"host", flush=True)
     print(f"{'':>14} one checkpoint (read back, atomic write, fsync) {ck:5.2f} s = {100 * ck / 60:4.1f}% of the "
           f"CLI's default 60 s between checkpoints; {100 * ck / (median(lwd) * long / (long - short)):4.1f}% of "
           f"this {long}-collision run", flush=True)
