@@ -10,19 +10,7 @@
  * Build options: those of walkers.cl (PYB_W, PYB_TANGENT = 1, PYB_NOISE,
  * PYB_HISTORY, PYB_TESTMAP, table layout); double precision weights.
  */
-#include "pyb_real.h"
-#ifndef PYB_TESTMAP
-#define PYB_TESTMAP 0
-#endif
-#if PYB_TESTMAP == 0
-#include "pyb_map.h"
-#else
-#include "pyb_testmaps.h"
-#endif
-#if PYB_NOISE
-#include "pyb_rng.h"
-#endif
-#include "pyb_bits.h"
+#include "pyb_walker.h"
 #include "pyb_weights.h"
 
 /* walkers per work item of lwd_weights, lwd_extremes, lwd_parents */

@@ -15,23 +15,10 @@
  *   logA   log-stretch accumulated by this launch (added to the buffer)
  *   hk, hp history ring, row r at hk[r * npad ...], hlen rows
  */
-#include "pyb_real.h"
-#ifndef PYB_TESTMAP
-#define PYB_TESTMAP 0
-#endif
+#include "pyb_walker.h"
 #ifndef PYB_GATHER
 #define PYB_GATHER 0
 #endif
-#if PYB_TESTMAP == 0
-#include "pyb_map.h"
-#else
-#include "pyb_testmaps.h"
-#endif
-#if PYB_NOISE
-#include "pyb_rng.h"
-#endif
-
-#include "pyb_bits.h"
 
 /* One work item advances PYB_W consecutive walkers by nsteps collisions
  * (global collision numbers step0 .. step0 + nsteps - 1). Per collision:
@@ -58,7 +45,7 @@
  * index (tidx) -- with id id_base + i, or ids2[i] when keyed = 1 (uploaded
  * by the host); k, p, v0g, v1g are the new buffers, tidx2 and ids2 receive
  * the table index and id (keyed: ids2 holds it already). The same numbers as
- * the gather kernel below followed by a plain advance. */
+ * copy_walkers below followed by a plain advance. */
 __kernel void advance(__global real *k, __global real *p, __global real *v0g, __global real *v1g,
                       __global const int *tidx, __global const ulong *ids, __global real *logA,
                       __global const real *pk, __global const int *toff,
@@ -177,48 +164,30 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #endif
 }
 
-/* One work item per new slot i: the walker old[src[i]] is copied into slot i
- * of the new buffers (phase point, tangent vector, table index), and gets
- * the fresh id id_base + i. The history is not copied: the Population keeps
- * the gather indices and composes them when the history is read (lazy
- * history, pybill/engine/population.py). */
-__kernel void gather(__global const long *src, const uint nnew,
-                     __global const real *k, __global const real *p, __global const real *v0,
-                     __global const real *v1, __global const int *tidx,
-                     __global real *k2, __global real *p2, __global real *v02, __global real *v12,
-                     __global int *tidx2, __global ulong *ids2, const ulong id_base)
+/* One work item per slot i < n of the new buffers: the walker src[i] of the
+ * old ones is copied into slot i -- phase point, tangent vector, table index
+ * -- and its id is, by idmode:
+ *   0  the fresh id id_base + i (a gather: Population._flush_gather; the
+ *      history is not copied, the Population composes the gather indices
+ *      when it is read, pybill/engine/history.py);
+ *   1  its own, ids[src[i]] (the shadow population of the sampled walkers,
+ *      pybill/engine/shadow.py, which then runs the same advance and follows
+ *      the big population's walkers bit for bit);
+ *   2  not written (the host uploads the ids). */
+__kernel void copy_walkers(__global const long *src, const uint n,
+                           __global const real *k, __global const real *p, __global const real *v0,
+                           __global const real *v1, __global const int *tidx, __global const ulong *ids,
+                           __global real *k2, __global real *p2, __global real *v02, __global real *v12,
+                           __global int *tidx2, __global ulong *ids2, const ulong id_base, const uint idmode)
 {
     const uint i = get_global_id(0);
-    if (i >= nnew) return;
+    if (i >= n) return;
     const long j = src[i];
     k2[i] = k[j];
     p2[i] = p[j];
     v02[i] = v0[j];
     v12[i] = v1[j];
     tidx2[i] = tidx[j];
-    ids2[i] = id_base + i;
-}
-
-/* One work item per slot i < nsel of a small shadow population (the sampled
- * walkers whose history is recorded, pybill/engine/shadow.py): the walker
- * src[i] of the big population is copied into slot i -- phase point, tangent
- * vector, table index and, when copy_ids = 1, its id (copy_ids = 0: the host
- * uploads the ids, those a pending gather gives). The shadow then runs the
- * same advance (the same collision code, pyb_collision.h, the same noise
- * keys), so its walkers follow the big population's bit for bit. */
-__kernel void take(__global const long *src, const uint nsel,
-                   __global const real *k, __global const real *p, __global const real *v0,
-                   __global const real *v1, __global const int *tidx, __global const ulong *ids,
-                   __global real *k2, __global real *p2, __global real *v02, __global real *v12,
-                   __global int *tidx2, __global ulong *ids2, const uint copy_ids)
-{
-    const uint i = get_global_id(0);
-    if (i >= nsel) return;
-    const long j = src[i];
-    k2[i] = k[j];
-    p2[i] = p[j];
-    v02[i] = v0[j];
-    v12[i] = v1[j];
-    tidx2[i] = tidx[j];
-    if (copy_ids) ids2[i] = ids[j];
+    if (idmode == 0) ids2[i] = id_base + i;
+    else if (idmode == 1) ids2[i] = ids[j];
 }

@@ -159,7 +159,7 @@ class Population:
         self._advance_knl = cl.Kernel(self._advance_prg, "advance")
         self._gather_prg = eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
                                                         "PYB_HISTORY": 0, "PYB_TANGENT": 0})
-        self._gather_knl = cl.Kernel(self._gather_prg, "gather")
+        self._gather_knl = cl.Kernel(self._gather_prg, "copy_walkers")
         # work-group size: the engine's rule (8 on PoCL, the kernel's preferred
         # multiple on GPUs); padding work items touch no walker (walkers.cl)
         self.local_size = local_size if local_size is not None else eng.local_size_for(self._advance_knl)
@@ -382,9 +382,9 @@ class Population:
         self._shadow_pending = None  # (the shadow then takes the gathered buffers)
         new = self._buf
         self._gather_knl(self.engine.queue, (self._npad,), None, src_b, np.uint32(self._npad),
-                         old["k"], old["p"], old["v0"], old["v1"], old["tidx"],
+                         old["k"], old["p"], old["v0"], old["v1"], old["tidx"], old["ids"],
                          new["k"], new["p"], new["v0"], new["v1"], new["tidx"], new["ids"],
-                         np.uint64(base))
+                         np.uint64(base), np.uint32(0))
         if keyed:  # (in-order queue: after the kernel's ids)
             import pyopencl as cl
             cl.enqueue_copy(self.engine.queue, new["ids"], self._ids_host, is_blocking=False)

@@ -4,7 +4,7 @@ large ``Population`` (``Population(history_slots=...)``).
 The big population runs without any history (PYB_HISTORY=0: no ring of N
 slots, no store in its collision loop). At every ``advance(steps)`` its
 walkers at the S sampled slots, as they are at the start of that advance,
-are copied on the device (``take`` in walkers.cl) into a small population of
+are copied on the device (``copy_walkers`` in walkers.cl) into a small population of
 S walkers -- phase point, tangent vector, table index, id -- which is then
 advanced the same ``steps`` from the same collision number, with the same
 seed, eps and tables, recording every one of its slots into its own history
@@ -71,7 +71,7 @@ class Shadow:
         self._hold = None  # host arrays of the last non-blocking uploads (kept alive)
         prg = eng.program("walkers.cl", **{**pop._defines, "PYB_HISTORY": 1})
         self._knl = knl = cl.Kernel(prg, "advance")
-        self._take = cl.Kernel(pop._gather_prg, "take")
+        self._take = cl.Kernel(pop._gather_prg, "copy_walkers")
         self.nvec = spad // eng.width
         ls = pop.local_size
         self._gsize = ((self.nvec + ls - 1) // ls) * ls if ls else self.nvec
@@ -105,7 +105,7 @@ class Shadow:
         self._take(q, (self.S,), None, src, np.uint32(self.S),
                    src_bufs["k"], src_bufs["p"], src_bufs["v0"], src_bufs["v1"], src_bufs["tidx"],
                    src_bufs["ids"], b["k"], b["p"], b["v0"], b["v1"], b["tidx"], b["ids"],
-                   np.uint32(copy_ids))
+                   np.uint64(0), np.uint32(1 if copy_ids else 2))
         if parents is not None:  # (in-order queue: after take, before the advance)
             cl.enqueue_copy(q, b["ids"], ids, is_blocking=False)
 
