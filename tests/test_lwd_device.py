@@ -196,3 +196,23 @@ def test_resampling_on_the_device_equals_numpy(monkeypatch, tmp_path):
     again = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(tmp_path / "a.npz"), resume=True, **kw)
     assert again._block == 15
     _same(again.run(6, progress_bar=False), LWD(squash(0.6, 1.6), -1.0, **kw).run(21, progress_bar=False))
+
+
+def test_switching_the_resampling_between_blocks_keeps_the_run(monkeypatch):
+    """Blocks resampled on the device, then on the host, then on the device
+    again (DEVICE_RESAMPLING switched between sample() calls): the same run
+    as all on the host; the ancestry follows."""
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING_MIN_WALKERS", 0)
+    kw = dict(n_walkers=9000, tau=1, seed=4, history_len=5, engine=engine(), warmup=1)
+    mixed = LWD(squash(0.6, 1.6), -1.0, **kw)
+    for on, nb in ((True, 4), (False, 4), (True, 4)):
+        monkeypatch.setattr(driver, "DEVICE_RESAMPLING", on)
+        for _ in mixed.sample(nb):
+            pass
+    a = mixed.result()
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING", False)
+    b = LWD(squash(0.6, 1.6), -1.0, **kw).run(12, progress_bar=False)
+    _same(a, b)
+    host = LWD(squash(0.6, 1.6), -1.0, **kw)
+    host.run(12, progress_bar=False)
+    assert np.array_equal(mixed.snapshot()["ancestor"], host.snapshot()["ancestor"])

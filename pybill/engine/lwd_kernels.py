@@ -97,8 +97,8 @@ class LWDKernels:
             "nonone": cl.Buffer(ctx, mf.READ_WRITE, npar * 4), "nb": nb, "npar": npar,
             "steps": cl.Buffer(ctx, mf.READ_WRITE, npar * 4), "steps_h": np.empty(npar, np.int32),
             "stats_h": np.empty(5), "nonone_h": np.empty(npar, np.int32), "idx_h": np.empty(N, np.int64)}
-        for name in ("lwd_extremes", "lwd_stats", "lwd_cumsum", "lwd_offsets", "lwd_floors", "lwd_parents",
-                     "lwd_ancestry"):
+        for name in ("lwd_extremes", "lwd_stats", "lwd_weights", "lwd_cumsum", "lwd_offsets", "lwd_floors",
+                     "lwd_parents", "lwd_ancestry"):  # (own kernel objects: their arguments stay set)
             og[name] = cl.Kernel(self._prg, name)
         # every argument set once (a launch then sets only the uniform u)
         logA, u32 = self.pop._buf, np.uint32
@@ -136,7 +136,7 @@ class LWDKernels:
         if og["wargs"] is not False and og["wargs"] != a:
             raise ValueError("resample_one: alpha is fixed for the run")
         logA = pop._buf["logA"]
-        ex, wk = og["lwd_extremes"], self._wknl
+        ex, wk = og["lwd_extremes"], og["lwd_weights"]
         ex.set_arg(0, logA)  # (the population's current buffers: they alternate)
         ex.set_arg(1, a)
         if not og["wargs"]:  # (the weights kernel's arguments, once: mx from stats)
@@ -189,6 +189,11 @@ class LWDKernels:
         og["anc"], og["anc2"] = og["anc2"], og["anc"]
         cl.enqueue_copy(q, og["steps_h"], og["steps"])
         return 1 + int(og["steps_h"].sum())
+
+    def drop_ancestry(self) -> None:
+        """Forget the device's ancestors (the next ``ancestry`` uploads them)."""
+        if self._og is not None:
+            self._og["anc"] = None
 
     def ancestors_host(self, out):
         """Copy the device's ancestors (after ``ancestry``) into out (N,)

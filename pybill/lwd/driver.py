@@ -414,6 +414,7 @@ class LWD:
                         self._anc_count = np.array([wk.ancestry(self._anc)])
                         self._anc_on_device = True
                     else:
+                        self._anc_to_host()
                         take_into(self._anc, r.indices, self._anc_spare)
                         self._anc, self._anc_spare = self._anc_spare, self._anc
                 t4 = time.perf_counter()
@@ -563,6 +564,15 @@ class LWD:
                 **({} if self._keyed is None else {"id_counter": self._keyed.counters.copy()})}
         self._snap_cache = (self._block, snap)
         return snap
+
+    def _anc_to_host(self) -> None:
+        """Bring the ancestry back to the host for good (a block resampled
+        on the host after blocks resampled on the device)."""
+        if self._anc_on_device:
+            self._kern.ancestors_host(self._anc)
+            self._kern.drop_ancestry()
+            self._anc_on_device = False
+            self._anc_count = None
 
     def _ancestors_now(self) -> np.ndarray:
         """(N,) int32 ancestors, read back from the device when they live there."""
