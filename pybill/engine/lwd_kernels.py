@@ -1,19 +1,25 @@
 """The LWD kernels (kernels/lwd.cl) on the buffers of one engine Population.
 
-``LWDKernels(pop)`` gives the driver two things, both with the numbers of
-the numpy resampler (``pybill.lwd.resample.Resampler``) bit for bit:
+``LWDKernels(pop, G, n)`` gives the driver three things, all with the
+numbers of the numpy resampler (``pybill.lwd.resample.Resampler``) bit for
+bit:
 
 - ``weights(alpha, mx)``: the cloning weights of the block just advanced,
   computed on the device from its log-stretch buffer (numpy's exp differs
   from any device's in the last bit; ``pybill.lwd.weights`` is the one
-  definition) -- the per-block path of large populations;
+  definition) -- the per-block path of large batches;
+- ``resample_one(alpha, u)`` and ``ancestry(anc)``: the whole systematic
+  resampling of one large group and its ancestry, on the device; the host
+  reads a few numbers and the parents;
 - ``blocks(...)``: whole blocks -- advance, weights, systematic resampling,
   copies, ids, ancestry, records -- many per launch, one work group per
   group of walkers: small populations (the paper's 10^3 walkers) are
   otherwise bound by the latency of one launch and one read-back per block.
 
-Memory on the device: x and parents (12 bytes per walker), ancestors twice
-(8), per launch of B blocks 28 B G bytes of records and uniforms.
+Memory on the device, per walker: weights 8 bytes; with ``resample_one``
+cumulative weights, floors, parents and ancestors twice (28 more); with
+``blocks`` parents and ancestors twice (12); per launch of B blocks 32 B G
+bytes of records and uniforms.
 """
 from __future__ import annotations
 
@@ -219,15 +225,17 @@ class LWDKernels:
         after each, on the device (lwd_blocks).
 
         alpha: (G,) float64; U: (nblocks, G) float64, the systematic uniform
-        of each block and group; anc: (N,) int32 ancestors (replaced by the
-        new ones, in place); counters: (G,) uint64 id counters (ids of a
+        of each block and group; anc: (N,) int32 ancestors before the first
+        block; counters: (G,) uint64 id counters (ids of a
         resampled group g: keyhi_g | (counter_g + j); then counter_g += n;
         returned updated); keyhi: (G,) uint64 (key << 32, or 0).
 
-        Returns (mx, s1, Q, flags, ancestors, counters), the first five
-        (nblocks, G): flags bit 0 = all log-weights equal, bit 1 = the
-        identity (no copy). The population's walkers, ids, step and history
-        are those after the last block."""
+        Returns (mx, s1, Q, flags, ancestors, counters, anc): the first five
+        (nblocks, G) -- flags bit 0 = all log-weights equal, bit 1 = the
+        identity (no copy); ancestors = distinct ancestors after each block
+        --, the id counters (G,) and the ancestors (N,) int32 after the last
+        block. The population's walkers, ids, step and history are those
+        after the last block."""
         import pyopencl as cl
         pop, eng = self.pop, self.pop.engine
         q, ctx, mf = eng.queue, eng.context, cl.mem_flags
