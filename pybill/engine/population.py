@@ -155,14 +155,10 @@ class Population:
         self._defines = dict(PYB_MAXP=maxp, PYB_TESTMAP=testmap, PYB_UNIFORM=uniform, PYB_TANGENT=int(self.tangent),
                              PYB_NOISE=int(eps > 0),
                              PYB_HISTORY=int(self.history_len > 0 and self.history_slots is None))
-        self._advance_prg = eng.program("walkers.cl", **self._defines)
-        self._advance_knl = cl.Kernel(self._advance_prg, "advance")
-        self._gather_prg = eng.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
-                                                        "PYB_HISTORY": 0, "PYB_TANGENT": 0})
-        self._gather_knl = cl.Kernel(self._gather_prg, "copy_walkers")
-        # work-group size: the engine's rule (8 on PoCL, the kernel's preferred
-        # multiple on GPUs); padding work items touch no walker (walkers.cl)
-        self.local_size = local_size if local_size is not None else eng.local_size_for(self._advance_knl)
+        # the programs are built on first use (a run of whole LWD blocks,
+        # pybill.engine.lwd_kernels, needs neither); the work-group size too
+        self._programs = {}
+        self._local_size = local_size
         mf = cl.mem_flags
         dt = eng.dtype
         self._pk = cl.Buffer(eng.context, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=pieces.astype(dt))
@@ -176,6 +172,48 @@ class Population:
         self._shadow_pending = None
         if history is not None:
             self._load_history(history)
+
+    # --------------------------------------------------------------- programs
+    def _kernel(self, name):
+        """The program and kernel objects, built on first use: "advance" (the
+        walkers' program), "gather" (width 1, copy_walkers)."""
+        hit = self._programs.get(name)
+        if hit is None:
+            import pyopencl as cl
+            if name == "advance":
+                prg = self.engine.program("walkers.cl", **self._defines)
+                hit = (prg, cl.Kernel(prg, "advance"))
+            else:
+                prg = self.engine.program("walkers.cl", **{**self._defines, "PYB_W": 1, "PYB_NOISE": 0,
+                                                           "PYB_HISTORY": 0, "PYB_TANGENT": 0})
+                hit = (prg, cl.Kernel(prg, "copy_walkers"))
+            self._programs[name] = hit
+        return hit
+
+    @property
+    def _advance_prg(self):
+        return self._kernel("advance")[0]
+
+    @property
+    def _advance_knl(self):
+        return self._kernel("advance")[1]
+
+    @property
+    def _gather_prg(self):
+        return self._kernel("gather")[0]
+
+    @property
+    def _gather_knl(self):
+        return self._kernel("gather")[1]
+
+    @property
+    def local_size(self) -> int:
+        """Work-group size of the advance launches: the engine's rule (8 on
+        PoCL, the kernel's preferred multiple on GPUs) unless given; padding
+        work items touch no walker (walkers.cl)."""
+        if self._local_size is None:
+            self._local_size = self.engine.local_size_for(self._advance_knl)
+        return self._local_size
 
     # ---------------------------------------------------------------- buffers
     def _padded(self, n):
