@@ -13,11 +13,13 @@
 #include "pyb_walker.h"
 #include "pyb_weights.h"
 
-/* walkers per work item of lwd_weights, lwd_extremes, lwd_parents */
-#define PYB_CH 64
-/* walkers per block of the cumulative weights (resample.CUMSUM_BLOCK) */
-#ifndef PYB_CSB
-#define PYB_CSB 65536
+/* Sizes set by the host (pybill/engine/lwd_kernels.py), one definition:
+ * PYB_CH walkers per work item of lwd_weights, lwd_extremes, lwd_parents,
+ * lwd_ancestry (WCHUNK); PYB_CSB walkers per block of the cumulative weights
+ * (resample.CUMSUM_BLOCK); PYB_LWD_MAXL the largest work group of lwd_blocks
+ * (MAX_LOCAL: its local reduction arrays). */
+#if !defined(PYB_CH) || !defined(PYB_CSB) || !defined(PYB_LWD_MAXL)
+#error "build lwd.cl through pybill.engine.lwd_kernels (PYB_CH, PYB_CSB, PYB_LWD_MAXL)"
 #endif
 
 /* double lanes of a work item (the weights are double in either precision) */
@@ -256,8 +258,6 @@ inline int pyb_systematic(__global double *x, __global int *src, const uint n, c
     return ident;
 }
 
-/* work-group size limit of lwd_blocks (its local reduction arrays) */
-#define PYB_LWD_MAXL 256
 
 /* Whole LWD blocks. One work group per group g of nw walkers (slots g nw ..
  * g nw + nw - 1); a work item advances lanes of PYB_W consecutive walkers of

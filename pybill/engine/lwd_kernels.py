@@ -50,7 +50,7 @@ class LWDKernels:
         self.pop, self.G, self.n = pop, int(G), int(n)
         eng = pop.engine
         defs = {k: v for k, v in pop._defines.items() if k != "PYB_GATHER"}
-        self._prg = eng.program("lwd.cl", **defs, PYB_CSB=CUMSUM_BLOCK)
+        self._prg = eng.program("lwd.cl", **defs, PYB_CSB=CUMSUM_BLOCK, PYB_CH=WCHUNK, PYB_LWD_MAXL=MAX_LOCAL)
         self._wknl = cl.Kernel(self._prg, "lwd_weights")
         self._bknl = cl.Kernel(self._prg, "lwd_blocks")
         ctx = eng.context
