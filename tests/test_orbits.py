@@ -268,3 +268,24 @@ def test_cli_says_when_the_branch_is_a_family(capsys):
                  "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["on_family"] and d["events"] == [] and all(x["family"] for x in d["branch"])
+
+
+def test_newton_stops_a_point_whose_jacobian_lapack_finds_singular():
+    """det = 1.1e-13 != 0 in rounding, but LAPACK's pivot is exactly 0 (found
+    in a scan at 4000 walkers x 500 collisions): that point stops, unconverged;
+    the other converges, and nothing raises."""
+    from pybill.orbits.newton import newton_iterate
+    bad = np.array([[21.0, 24.0], [36.0, 24.0 * 36.0 / 21.0]])
+    assert bad[0, 0] * bad[1, 1] - bad[0, 1] * bad[1, 0] != 0
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(bad, np.ones(2))
+
+    def residual(idx, k, p):  # point 0: a linear map with the singular matrix; point 1: F = x - 0.25
+        F = np.stack([k - 0.25, p - 0.25], axis=1)
+        A = np.repeat(np.eye(2)[None], idx.size, axis=0)
+        A[idx == 0] = bad
+        return F, A
+
+    r = newton_iterate(residual, np.array([0.5, 0.5]), np.array([0.5, 0.5]), 1.0, 1e-13, 5)
+    assert not r.converged[0] and r.converged[1]
+    assert r.k[1] == 0.25 and r.p[1] == 0.25

@@ -79,7 +79,8 @@ def newton_iterate(residual_fn, k, p, perimeter, tol: float = 1e-13, max_iter: i
         det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
         ok = np.isfinite(det) & (np.abs(det) > 1e-300)
         dx = np.zeros_like(F)
-        dx[ok] = np.linalg.solve(A[ok], -F[ok][..., None])[..., 0]
+        dx[ok] = _solve2(A[ok], -F[ok])
+        ok[ok] = np.isfinite(dx[ok]).all(axis=1)
         active[go[~ok]] = False
         lam = np.ones(go.size)
         for _ in range(30):
@@ -91,6 +92,22 @@ def newton_iterate(residual_fn, k, p, perimeter, tol: float = 1e-13, max_iter: i
         k[go] = np.mod(step, per[go]) if kwrap is None else kwrap(step, k[go])
         p[go] = p[go] + lam * dx[:, 1]
     return NewtonResult(k, p, res, res < max(tol, 1e-11), hist)
+
+
+def _solve2(A, b):
+    """(M, 2) solutions x of A x = b for (M, 2, 2) A; the rows whose matrix
+    LAPACK finds singular (a zero pivot although det != 0 in rounding) get
+    nan, so the caller stops them instead of raising."""
+    try:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        x = np.full_like(b, np.nan)
+        for i in range(len(b)):
+            try:
+                x[i] = np.linalg.solve(A[i], b[i])
+            except np.linalg.LinAlgError:
+                pass
+        return x
 
 
 @renamed_kwargs(n="period")
