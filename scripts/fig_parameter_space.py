@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from pybill.scans.figure import plot_parameter_space
 from pybill.scans.grid import grid
-from pybill.scans.islands import DetectSettings
+from pybill.scans.islands import PAPER_DETECT, DetectSettings
 from pybill.scans.runner import scan
 from pybill.scans.summary import c_hat
 from pybill.util.atomic import write_bytes
@@ -130,13 +130,13 @@ def main(argv=None):
         if a.quick:
             raise SystemExit("--b/--c and --quick do not go together")
         pairs = grid(a.b or "0.05:0.95:0.05", a.c or "1.5:49.5:0.5")
-        det = DetectSettings()
+        det = PAPER_DETECT
     elif a.quick:
         pairs = grid("0.1:0.9:0.2", "1.5,3,6,12,24,48")
         det = DetectSettings(walkers=300, collisions=600)
     else:
         pairs = grid("0.05:0.95:0.05", "1.5:49.5:0.5")
-        det = DetectSettings()
+        det = PAPER_DETECT  # (the paper's LWD size; the scan's default is 4000 x 500)
     stem = os.path.splitext(a.out)[0]
     tag = "_quick" if a.quick else ("_grid" if (a.b or a.c) else "")
     store = a.store or f"{stem}{tag}.sqlite"

@@ -1,8 +1,8 @@
 """Island detection for one table: is there an elliptic island, and what is
 the evidence?
 
-Pipeline (paper sec. 4.3; defaults = the paper's scan, 1000 walkers, 2000
-collisions, alpha = -1):
+Pipeline (paper sec. 4.3; alpha = -1; defaults 4000 walkers x 500
+collisions, the paper's 1000 x 2000 as ``PAPER_DETECT``):
 
 1. LWD with alpha < 0 concentrates walkers where the tangent dynamics
    stretches least: in elliptic islands if there are any, else near the
@@ -65,19 +65,26 @@ from ..dynamics.billiard_map import billiard_map
 from ..dynamics.orbit import iterate
 from ..geometry.squash import c0 as c0_of
 from .cluster import cluster_walkers
+from .detection import detection_limit, limit_sentence
 from ..orbits.newton_multi import newton_multi
 from .regularity import DIGITS_REGULAR, birkhoff_digits
 from ..errors import UserError
 
-__all__ = ["DetectSettings", "analyse_walkers", "analyse_batch", "reference_orbits", "reference_newton", "island_area",
+__all__ = ["DetectSettings", "PAPER_DETECT", "analyse_walkers", "analyse_batch", "reference_orbits", "reference_newton", "island_area",
            "diametrical_fraction", "certify_island", "certify_stored"]
 
 
 @dataclass(frozen=True)
 class DetectSettings:
-    """Every parameter that can change a verdict (stored in the scan store)."""
-    walkers: int = 1000
-    collisions: int = 2000
+    """Every parameter that can change a verdict (stored in the scan store).
+
+    The defaults, 4000 walkers x 500 collisions, cost the same walker-collisions
+    as the paper's 1000 x 2000 (``PAPER_DETECT``) and find the paper's smallest
+    island, the period-18 one at (0.1, 6), with every seed (docs/scans.md, "Do
+    verdicts depend on the seed?"; ``pybill.scans.detection`` gives the
+    calibrated detection limit)."""
+    walkers: int = 4000
+    collisions: int = 500
     alpha: float = -1.0
     eps: float = 1e-3          # LWD noise: std eps on k and on p, per collision (docs/noise.md)
     clone_every: int = 10      # collisions between resamplings (tau; README.md)
@@ -108,6 +115,10 @@ class DetectSettings:
 
     def to_dict(self):
         return asdict(self)
+
+
+#: the paper's scan (sec. 4.3, fig:parameter_space): 1000 walkers x 2000 collisions
+PAPER_DETECT = DetectSettings(walkers=1000, collisions=2000)
 
 
 def _unit_dist(table, k1, p1, k0, p0):
@@ -385,7 +396,9 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
             fam = ev["diametrical_fraction"]
             ev["verdict"] = ("no island found; " + (
                 f"c > c0(b) = {cc0:.4g}: {100 * fam:.0f}% of the walkers sit on the parabolic diametrical family"
-                if ev["c_above_c0"] else f"c <= c0(b) = {cc0:.4g}: no diametrical family"))
+                if ev["c_above_c0"] else f"c <= c0(b) = {cc0:.4g}: no diametrical family")
+                + "; " + limit_sentence(s))
+            ev["detection_limit"] = detection_limit(s)
         res["evidence"] = ev
         ev["analysis_seconds"] = time.perf_counter() - tg + t_orb / G
         out.append(res)
