@@ -8,6 +8,10 @@ differ, with the period each seed found.
     python scripts/seed_agreement.py --b 0.1,0.3,0.5,0.7,0.9 --c 1.5:49.5:0.5 \\
         --setting 1000x2000 --setting 4000x1000
 
+--areas measures the island of each table that differs
+(``pybill.orbits.island_area``) and says whether it lies below the
+calibrated detection limit (``pybill.scans.detection``).
+
 A setting is WALKERSxCOLLISIONS (the other detection settings at their
 defaults). The stores go to --dir (default: a temporary folder) and are
 resumed when the script is run again with the same --dir.
@@ -45,7 +49,11 @@ def agreement(verdicts):
 
 def main(argv=None):
     from pybill.errors import UserError
+    import pybill
+    from pybill.geometry import squash
+    from pybill.orbits.island_area import island_area_mc
     from pybill.scans import DetectSettings, grid, scan
+    from pybill.scans.detection import detection_limit
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--b", required=True, help="b values (pybill scan syntax)")
     ap.add_argument("--c", required=True, help="c values (pybill scan syntax)")
@@ -54,6 +62,9 @@ def main(argv=None):
                     help="WALKERSxCOLLISIONS, repeatable (default: the scan's defaults)")
     ap.add_argument("--dir", help="folder of the stores (default: a temporary folder)")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
+    ap.add_argument("--areas", action="store_true",
+                    help="measure the island of every table that differs (orbits.island_area) against the "
+                         "calibrated detection limit")
     a = ap.parse_args(argv)
     try:
         pairs = grid(a.b, a.c)
@@ -67,7 +78,7 @@ def main(argv=None):
     out = []
     for w, n in settings:
         detect = DetectSettings(walkers=w, collisions=n)
-        verdicts, secs = [], []
+        verdicts, secs, orbits = [], [], []
         for s in seeds:
             store = os.path.join(folder, f"w{w}_n{n}_seed{s}.sqlite")
             t0 = time.perf_counter()
@@ -75,10 +86,22 @@ def main(argv=None):
                            mode="resume" if os.path.exists(store) else "new")
             secs.append(time.perf_counter() - t0)
             verdicts.append({(r["b"], r["c"]): (r["period"] if r["island"] else None) for r in rows})
+            orbits.append({(r["b"], r["c"]): r["evidence"]["island"]["orbit"] for r in rows if r["island"]})
         frac, counts, differ = agreement(verdicts)
+        lim = detection_limit(detect)
+        rows_out = []
+        for b, c, p in differ:
+            row = {"b": b, "c": c, "periods": p}
+            if a.areas:  # the island some seed found, measured (the largest of the seeds' orbits)
+                found = [o[(b, c)] for o in orbits if (b, c) in o]
+                row["area"] = max(island_area_mc(squash(b, c), o["points"])["fraction"] for o in found)
+                row["below_limit"] = None if lim["a99"] is None else bool(row["area"] < lim["a99"])
+            rows_out.append(row)
         out.append({"walkers": w, "collisions": n, "tables": len(pairs), "seeds": seeds, "agreement": frac,
-                    "islands": counts, "seconds": [round(x, 1) for x in secs],
-                    "differ": [{"b": b, "c": c, "periods": p} for b, c, p in differ]})
+                    "islands": counts, "seconds": [round(x, 1) for x in secs], "a99": lim["a99"],
+                    "made_by": {"pybill": pybill.__version__, "command": " ".join(
+                        ["python", "scripts/seed_agreement.py", *(sys.argv[1:] if argv is None else argv)])},
+                    "differ": rows_out})
     if a.json:
         print(json.dumps(out, indent=1))
         return 0
@@ -87,7 +110,9 @@ def main(argv=None):
               f"verdicts agree on {100 * r['agreement']:.1f} %; islands per seed {r['islands']}; "
               f"scan seconds per seed {r['seconds']}")
         for x in r["differ"]:
-            print(f"    (b, c) = ({x['b']}, {x['c']}): periods {x['periods']}")
+            area = (f"; island area {x['area']:.2g} ({'below' if x['below_limit'] else 'not below'} the limit "
+                    f"{r['a99']:.2g})" if "area" in x and r["a99"] is not None else "")
+            print(f"    (b, c) = ({x['b']}, {x['c']}): periods {x['periods']}{area}")
     return 0
 
 
