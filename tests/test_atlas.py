@@ -59,7 +59,8 @@ class FakeStore:
 def test_the_bisection_brackets_c_hat_within_the_tolerance(tmp_path):
     fake = FakeStore({0.3: 7.3, 0.9: 23.71}, extra=[(0.9, 36.0)], bad=[(0.9, 36.0)])
     out = str(tmp_path / "a.sqlite")
-    br, rows, rounds = at.atlas("0.3,0.9", "2:40:2", out, scan_fn=fake.scan, certify_fn=fake.certify)
+    br, rows, rounds = at.atlas("0.3,0.9", "2:40:2", out, scan_fn=fake.scan, certify_fn=fake.certify,
+                                continuation=False)
     assert {(r["b"], r["c"]) for r in rows} == set(fake.rows) and len(rows) > 2 * 20
     b3, b9 = br
     assert b3["lo"] < 7.3 <= b3["hi"] and b3["hi"] - b3["lo"] <= 0.1
@@ -70,10 +71,11 @@ def test_the_bisection_brackets_c_hat_within_the_tolerance(tmp_path):
     # resumed: nothing left to bisect, one scan of the grid (all stored) and no round
     fake.calls.clear()
     (tmp_path / "a.sqlite").write_bytes(b"")
-    br2, _, rounds2 = at.atlas("0.3,0.9", "2:40:2", out, scan_fn=fake.scan, certify_fn=fake.certify)
+    br2, _, rounds2 = at.atlas("0.3,0.9", "2:40:2", out, scan_fn=fake.scan, certify_fn=fake.certify,
+                               continuation=False)
     assert rounds2 == 0 and br2 == br and fake.calls[0][1] == "resume"
     doc = at.atlas_json(br, stamp={"seed": 1})
-    assert doc["seed"] == 1 and doc["c_hat"][0] == {"b": 0.3, "lo": b3["lo"], "hi": b3["hi"]}
+    assert doc["seed"] == 1 and doc["c_hat"][0] == {"b": 0.3, "lo": b3["lo"], "hi": b3["hi"], "lo_by": "scan"}
     assert doc["reappear"] == [{"b": 0.9, "c": 36.0, "period": 2, "code": "lr", "reason": "no convergence"}]
 
 
@@ -95,6 +97,36 @@ def test_adaptive_cli_on_one_table_column(tmp_path, capsys):
     assert png.stat().st_size > 5000
     from pybill.scans.store import read_results
     rows = {r["c"]: r for r in read_results(str(out))}
-    assert rows[x["lo"]]["island"] and rows[x["lo"]]["evidence"]["certificate"]["certified"]
+    if x["lo_by"] == "scan":
+        assert rows[x["lo"]]["island"] and rows[x["lo"]]["evidence"]["certificate"]["certified"]
+    else:  # a certified island of the scan, followed upward in c by continuation and certified at lo
+        (ext,) = doc["continued"]
+        assert ext["c"] == x["lo"] and rows[ext["from"]]["evidence"]["certificate"]["certified"]
+        assert ext["from"] < x["lo"] and ext["end"] >= x["lo"]
     assert "b=0.6    c-hat in (" in capsys.readouterr().out
     assert main(["scan", "--b", "0.6", "--c", "6", "--atlas", str(js), "--out", str(tmp_path / "b.sqlite")]) == 2
+
+
+@pytest.mark.slow
+def test_continuation_finds_the_certified_island_the_scan_missed():
+    """The period-9 island of b = 0.1 that the scan last certified at c = 8.3125
+    stays elliptic up to c = 8.640 (period doubling: trace -> -2); the atlas
+    certifies it at 8.639, and an independent certificate of the table read
+    exactly (pybill certify's path) agrees; just above the end it is a flip saddle."""
+    from pybill.geometry import squash
+    from pybill.orbits import make_orbit
+    from pybill.orbits.certify import certify
+    from pybill.orbits.certify.geometry import exact_squash
+    from pybill.orbits.continuation import continue_in_c
+    from pybill.orbits.find import refine
+    start = (0.43632, -0.68220)  # a point of the bblrlbrlr orbit of squash(0.1, 8.0)
+    o8 = refine(squash(0.1, 8.0), *start, 9)
+    assert o8.kind == "elliptic" and sorted(o8.code) == sorted("bblrlbrlr")
+    ext = at.continue_island(0.1, 8.0, o8.points, 9, 9.0)
+    assert ext["c"] == 8.639 and ext["end_reason"] == "no longer elliptic" and 8.6395 <= ext["end"] < 8.6405
+    br = continue_in_c(o8, 0.1, 8.0, 8.639, max_step=0.02, follow_doubling=0)
+    o = br.orbits[-1]
+    cert = certify(exact_squash("0.1", "8.639"), make_orbit(exact_squash("0.1", "8.639"), *o.points[0], 9))
+    assert cert.certified and -2 < o.trace < -1.9
+    above = continue_in_c(o, 0.1, 8.639, 8.641, max_step=0.0005, follow_doubling=0).orbits[-1]
+    assert above.trace < -2

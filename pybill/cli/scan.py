@@ -255,6 +255,10 @@ def _adaptive(args, detect, mode) -> int:
             where = f"c-hat >= {_g(x['lo'])} (island at the largest c scanned)"
         else:
             where = f"c-hat in ({_g(x['lo'])}, {_g(x['hi'])}]" + ("" if x["done"] else "  (not refined: --max-rounds)")
+        if x.get("lo_by") == "continuation":
+            e = x["continued"]
+            where += (f"  (lo: the period-{e['period']} island of c = {_g(e['from'])} followed by continuation, "
+                      f"certified; elliptic up to c = {e['end']:.4f})")
         extra = ("; island verdicts above, not certified: "
                  + ", ".join(f"c={_g(r['c'])} ({r['reason']})" for r in x["reappear"])) if x["reappear"] else ""
         print(f"b={_g(x['b']):<6s} {where}{extra}")

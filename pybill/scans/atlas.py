@@ -13,6 +13,14 @@ Every table it adds goes into the same store, so an interrupted atlas
 resumes (the bisection is a function of the stored verdicts) and runs on
 Dask like any scan (``scheduler=``).
 
+Continuation: before each round, the certified island at lo is followed
+upward in c (:func:`continue_island`: ``pybill.orbits.continue_in_c``, the
+orbit itself, not its period-doubled children) to where it stops being
+elliptic, and certified there (on a 10^-3 grid in c). When that c is above
+lo it becomes lo (``lo_by`` "continuation"), and the bisection goes on
+above it: an island the LWD missed (below its detection limit) no longer
+ends the atlas early.
+
 Islands are not promised to be monotone in c. The bisection assumes no
 island between a table without one and ``hi``; ``brackets`` lists every
 scanned table above lo with an island verdict that is not certified
@@ -27,7 +35,7 @@ from __future__ import annotations
 import math
 import os
 
-__all__ = ["atlas", "atlas_json", "brackets", "plot_atlas", "tolerance"]
+__all__ = ["atlas", "atlas_json", "brackets", "continue_island", "plot_atlas", "tolerance"]
 
 
 def tolerance(c: float, abs_tol: float = 0.05, rel_tol: float = 0.005) -> float:
@@ -46,14 +54,17 @@ def _reason(row) -> str:
     return cert.get("failed") or cert.get("reason") or "not certified"
 
 
-def brackets(rows, abs_tol: float = 0.05, rel_tol: float = 0.005):
-    """[{b, lo, hi, done, n, reappear, uncertified}] per b of the store rows:
-    lo the largest c with a certified island (None: none), hi the next
-    scanned c above it (None when lo is the largest scanned c, or the
+def brackets(rows, abs_tol: float = 0.05, rel_tol: float = 0.005, continued=None):
+    """[{b, lo, hi, done, n, reappear, uncertified, lo_by}] per b of the
+    store rows: lo the largest c with a certified island (None: none), hi the
+    next scanned c above it (None when lo is the largest scanned c, or the
     smallest scanned c when lo is None); done: hi − lo ≤ 2·tolerance(hi) or
     nothing left to refine; reappear: [{c, period, code, reason}] island
     verdicts above lo, none certified; uncertified: the same for every
-    island verdict whose certificate failed."""
+    island verdict whose certificate failed. ``continued``: {b: {c, ...}}
+    certified islands found by continuation (:func:`continue_island`); lo
+    is then the larger of the two, and ``lo_by`` says which ("scan" or
+    "continuation")."""
     by = {}
     for r in rows:
         by.setdefault(float(r["b"]), []).append(r)
@@ -63,13 +74,93 @@ def brackets(rows, abs_tol: float = 0.05, rel_tol: float = 0.005):
         cs = [float(r["c"]) for r in rs]
         cert = [float(r["c"]) for r in rs if _certified(r)]
         lo = max(cert) if cert else None
+        lo_by = "scan"
+        ext = (continued or {}).get(b)
+        if ext is not None and ext.get("c") is not None and (lo is None or ext["c"] > lo):
+            lo, lo_by = float(ext["c"]), "continuation"
         above = [c for c in cs if lo is None or c > lo]
         hi = above[0] if above else None
         done = lo is None or hi is None or hi - lo <= 2 * tolerance(hi, abs_tol, rel_tol) + 1e-12
         unc = [{"c": float(r["c"]), "period": r["period"], "code": r["code"], "reason": _reason(r)}
                for r in rs if r["island"] and not _certified(r)]
-        out.append({"b": b, "lo": lo, "hi": hi, "done": bool(done), "n": len(rs),
+        out.append({"b": b, "lo": lo, "hi": hi, "done": bool(done), "n": len(rs), "lo_by": lo_by,
                     "reappear": [u for u in unc if lo is None or u["c"] > lo], "uncertified": unc})
+    return out
+
+
+def continue_island(b: float, c: float, points, period: int, c_max: float, *, decimals: int = 3,
+                    tries: int = 4, certify_fn=None) -> dict:
+    """Follow the elliptic island of squash(b, c) (its orbit through
+    ``points[0]``, of ``period``) upward in c by continuation
+    (:func:`pybill.orbits.continuation.continue_in_c`, no period doubling)
+    to where it stops being elliptic or to ``c_max``, and certify it at the
+    largest c on a 10^-decimals grid before that end (stepping back towards
+    c, ``tries`` times at most, while the certificate fails).
+
+    Returns {"c": the certified c or None, "period", "code", "trace",
+    "end": c where the elliptic branch ends (or c_max), "end_reason",
+    "from": c}. A certified island above the scanned ``hi`` is an island the
+    scan missed (below its detection limit)."""
+    import numpy as np
+
+    from ..geometry.squash import squash
+    from ..orbits.certify import certify
+    from ..orbits.continuation import continue_in_c
+    from ..orbits.periodic import make_orbit
+    certify_fn = certify_fn or certify
+    o = make_orbit(squash(b, c), float(points[0][0]), float(points[0][1]), int(period))
+    out = {"from": float(c), "c": None, "period": int(period), "code": o.code, "trace": float(o.trace),
+           "end": float(c), "end_reason": ""}
+    if not c_max > c:
+        out["end_reason"] = "nothing above"
+        return out
+    values, orbits = [float(c)], [o]
+    reason = ""
+    while True:  # windows of tolerance-sized width, until the orbit is no longer elliptic (or c_max)
+        c1 = min(c_max, values[-1] + 4 * tolerance(values[-1]))
+        br = continue_in_c(orbits[-1], b, values[-1], c1, max_step=0.02, follow_doubling=0)
+        tr = np.abs(br.traces)
+        ell = np.flatnonzero(tr >= 2)
+        stop = int(ell[0]) if ell.size else len(br.values)
+        values += [float(v) for v in br.values[1:stop]]
+        orbits += list(br.orbits[1:stop])
+        if ell.size:  # locate the end to 10^-decimals / 4 by bisection between the last two branch points
+            reason = "no longer elliptic"
+            lo_v, hi_v, lo_o = values[-1], float(br.values[stop]), orbits[-1]
+            while hi_v - lo_v > 0.25 * 10 ** -decimals:
+                mid = 0.5 * (lo_v + hi_v)
+                seg = continue_in_c(lo_o, b, lo_v, mid, max_step=0.02, follow_doubling=0)
+                if seg.stop_reason == "reached end" and abs(seg.orbits[-1].trace) < 2:
+                    lo_v, lo_o = mid, seg.orbits[-1]
+                    values.append(mid)
+                    orbits.append(lo_o)
+                else:
+                    hi_v = mid
+            break
+        if br.stop_reason != "reached end" or c1 >= c_max:
+            reason = br.stop_reason
+            break
+    br_values = np.array(values)
+    last = len(values) - 1
+    out["end"] = values[last]
+    out["end_reason"] = reason
+    if last < 1:
+        return out
+    scale = 10 ** decimals
+    targets = sorted({math.floor(values[i] * scale) / scale
+                      for i in np.linspace(last, 0, tries + 1).astype(int)[:tries]}, reverse=True)
+    for ct in targets:
+        if not ct > c:
+            break
+        j = int(np.searchsorted(br_values, ct, side="right")) - 1  # the branch orbit just below ct
+        seg = continue_in_c(orbits[j], b, values[j], ct, max_step=0.02, follow_doubling=0)
+        oc = seg.orbits[-1]
+        if seg.stop_reason != "reached end" or not abs(oc.trace) < 2:
+            continue
+        cert = certify_fn(squash(b, ct), oc)
+        if getattr(cert, "certified", False):
+            out.update(c=float(ct), code=oc.code, trace=float(oc.trace))
+            return out
     return out
 
 
@@ -78,7 +169,8 @@ def _midpoint(lo: float, hi: float) -> float:
 
 
 def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_tol: float = 0.005,
-          max_rounds: int = 20, mode: str = "auto", progress=None, scan_fn=None, certify_fn=None, **scan_kw):
+          max_rounds: int = 20, mode: str = "auto", progress=None, scan_fn=None, certify_fn=None,
+          continuation: bool = True, continue_certify=None, **scan_kw):
     """Bracket ĉ(b) (module doc). b, c: the coarse grid (pybill scan's
     syntax or lists); out: the SQLite store (created, or resumed when it
     exists); scan_kw go to :func:`pybill.scans.runner.scan` (backend,
@@ -86,7 +178,10 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
     :func:`brackets` of the final store, its rows, and the bisection rounds
     run. mode: of the first scan ("new", "resume", "overwrite"; "auto":
     resume ``out`` when it exists); every later round resumes it.
-    ``scan_fn``/``certify_fn`` replace scan and certify_stored (tests)."""
+    ``scan_fn``/``certify_fn`` replace scan and certify_stored (tests).
+    continuation: follow each certified island at lo upward in c
+    (:func:`continue_island`; ``continue_certify`` replaces its certifier);
+    a certified island found that way above lo becomes lo."""
     from ..errors import UserError
     from .grid import grid
     from .islands import DetectSettings, certify_stored
@@ -107,21 +202,48 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
         return rows
 
     rows = run(grid(b, c), first=True)
+    cont, tried = {}, {}
+
+    def current():
+        """The brackets with every certified island at lo followed upward (once per (b, lo))."""
+        while continuation:
+            br = brackets(rows, abs_tol, rel_tol, cont)
+            new = [x for x in br if x["lo"] is not None and tried.get(x["b"]) != x["lo"]]
+            if not new:
+                return br
+            by = {(float(r["b"]), float(r["c"])): r for r in rows}
+            for x in new:
+                tried[x["b"]] = x["lo"]
+                r = by.get((x["b"], x["lo"]))
+                if r is None:  # (lo came from a continuation already: nothing new to follow)
+                    continue
+                orb = r["evidence"]["island"]["orbit"]
+                c_max = max(float(rr["c"]) for rr in rows if float(rr["b"]) == x["b"])
+                ext = continue_island(x["b"], x["lo"], orb["points"], int(r["period"]), c_max,
+                                      certify_fn=continue_certify)
+                if ext["c"] is not None:
+                    cont[x["b"]] = ext
+        return brackets(rows, abs_tol, rel_tol, cont)
+
     rounds = 0
     while rounds < int(max_rounds):
-        todo = [(x["b"], _midpoint(x["lo"], x["hi"])) for x in brackets(rows, abs_tol, rel_tol) if not x["done"]]
+        todo = [(x["b"], _midpoint(x["lo"], x["hi"])) for x in current() if not x["done"]]
         if not todo:
             break
         rows = run(todo)
         rounds += 1
-    return brackets(rows, abs_tol, rel_tol), rows, rounds
+    final = current()
+    for x in final:
+        x["continued"] = cont.get(x["b"])
+    return final, rows, rounds
 
 
 def atlas_json(br, *, stamp: dict | None = None) -> dict:
     """The atlas file: {**stamp, "c_hat": [{b, lo, hi}], "unbracketed": [b ...],
     "reappear": [{b, c, period, code, reason}], "uncertified": [...]}."""
     return {**(stamp or {}),
-            "c_hat": [{"b": x["b"], "lo": x["lo"], "hi": x["hi"]} for x in br],
+            "c_hat": [{"b": x["b"], "lo": x["lo"], "hi": x["hi"], "lo_by": x.get("lo_by", "scan")} for x in br],
+            "continued": [{"b": x["b"], **x["continued"]} for x in br if x.get("continued")],
             "unbracketed": [x["b"] for x in br if not x["done"]],
             "reappear": [{"b": x["b"], **r} for x in br for r in x["reappear"]],
             "uncertified": [{"b": x["b"], **r} for x in br for r in x["uncertified"]]}
@@ -140,6 +262,10 @@ def plot_atlas(br, ax=None, title: str | None = None):
     lo = np.array([x["lo"] for x in br if x["lo"] is not None])
     hi = np.array([x["hi"] if x["hi"] is not None else x["lo"] for x in br if x["lo"] is not None])
     ax.plot(bs, (lo + hi) / 2, "-", color="tab:red", lw=0.8)
+    byc = [x["b"] for x in br if x["lo"] is not None and x.get("lo_by") == "continuation"]
+    if byc:
+        ax.plot(byc, [x["lo"] for x in br if x["b"] in byc], "s", mfc="none", color="tab:red", ms=6,
+                label="lo: a scanned island followed by continuation")
     ax.errorbar(bs, (lo + hi) / 2, yerr=(hi - lo) / 2, fmt="o", ms=3.5, color="tab:red", capsize=3,
                 label=r"$\hat c(b)$: bracket (lo, hi], a certified island at lo")
     bb = np.linspace(0.0, 0.97, 300)
