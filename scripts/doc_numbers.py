@@ -9,7 +9,8 @@ and this script renders every such value from the data files
 (``figures/fig_parameter_space_chat.json`` and
 ``figures/fig_parameter_space_certified.json``, written by
 ``scripts/fig_parameter_space.py --certify``; ``figures/atlas.json``, written
-by ``pybill scan --adaptive --atlas``):
+by ``pybill scan --adaptive --atlas``; ``figures/detection_limit.json``,
+written by ``scripts/detection_limit.py``):
 
     python scripts/doc_numbers.py            # check: list every stale value, exit 1 if any
     python scripts/doc_numbers.py --write    # rewrite the stale values in place
@@ -106,6 +107,28 @@ def atlas_values(a: dict) -> dict:
         "atlas_unbracketed": ", ".join(_g(b) for b in a["unbracketed"]) or "none",
         "atlas_reappear": "; ".join(item(r) for r in a["reappear"]) or "none",
         "atlas_uncertified": "; ".join(item(r) for r in a["uncertified"]) or "none",
+        "atlas_continued": "; ".join(
+            f"b = {_g(e['b'])}: the period-{e['period']} island of c = {_g(e['from'])}, certified at "
+            f"c = {_g(e['c'])} (elliptic up to {e['end']:.4f})" for e in a.get("continued", [])) or "none",
+        "atlas_by_continuation": ", ".join(_g(x["b"]) for x in a["c_hat"] if x.get("lo_by") == "continuation")
+        or "none",
+    }
+
+
+def detection_values(d: dict) -> dict:
+    """{name: text} of figures/detection_limit.json (scripts/detection_limit.py)."""
+    def g2(x):
+        return "–" if x is None else f"{x:.2g}"
+    rows = [f"| {s['walkers']} × {s['collisions']} | {g2(s['a0'])} | **{g2(s['a99'])}** | "
+            f"{g2(s['smallest_always_found'])} | {g2(s['largest_missed'])} |" for s in d["settings"]]
+    tables = d["tables"]
+    return {
+        "detlim_made_by": f"`{d['made_by']['command']}` (pybill {d['made_by']['pybill']})",
+        "detlim_tables": str(len(tables)),
+        "detlim_seeds": str(d["settings"][0]["seeds"]),
+        "detlim_range": f"{g2(min(t['fraction'] for t in tables))} to {g2(max(t['fraction'] for t in tables))}",
+        "detlim_table": "\n".join(["| walkers × collisions | A0 | A99 (99 %) | smallest island every seed found "
+                                   "| largest island some seed missed |", "| --- | --- | --- | --- | --- |", *rows]),
     }
 
 
@@ -119,6 +142,10 @@ def load(root: str = ROOT) -> dict:
     if os.path.exists(path):
         with open(path) as f:
             out.update(atlas_values(json.load(f)))
+    path = os.path.join(root, "figures", "detection_limit.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            out.update(detection_values(json.load(f)))
     return out
 
 

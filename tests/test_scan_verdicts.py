@@ -182,3 +182,16 @@ def test_cli_corrupt_store_and_other_settings(backend, reference, tmp_path):
                    "--batch", "1", "--backend", "opencl", "--out", str(ref_path), "--resume"])
     assert rc == 2 and "other settings" in err.getvalue() and "detect.walkers" in err.getvalue()
     assert ref_path.read_bytes() == before
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_default_scan_finds_the_papers_smallest_island_for_every_seed(seed, capsys, tmp_path):
+    """`pybill scan --b 0.1 --c 6 --seed S` with the default settings (4000
+    walkers x 500 collisions) finds the period-18 islands the paper shows at
+    (0.1, 6) (sec. 4.3, fig:parabolic_vs_islands), for S = 1 to 5; a 'no
+    island' verdict of the defaults would state the calibrated limit."""
+    from pybill.cli.main import main
+    assert main(["scan", "--b", "0.1", "--c", "6", "--seed", str(seed), "--json", "--quiet",
+                 "--out", str(tmp_path / "s.sqlite")]) == 0
+    (v,) = json.loads(capsys.readouterr().out)
+    assert v["island"] and v["period"] == 18 and abs(v["trace"]) < 2
