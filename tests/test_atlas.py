@@ -130,3 +130,27 @@ def test_continuation_finds_the_certified_island_the_scan_missed():
     assert cert.certified and -2 < o.trace < -1.9
     above = continue_in_c(o, 0.1, 8.639, 8.641, max_step=0.0005, follow_doubling=0).orbits[-1]
     assert above.trace < -2
+
+
+def test_islands_from_another_store_raise_lo_but_its_no_island_verdicts_do_not(tmp_path):
+    """A certified island of another store (other settings or seeds) above
+    this store's largest one becomes lo; that store's "no island" rows change
+    nothing (no continuation here: the fake rows have no orbit to follow)."""
+    fake = FakeStore({0.3: 7.3})
+    out = str(tmp_path / "a.sqlite")
+    other = FakeStore({0.3: 9.1})
+    rows_other, _ = other.scan([(0.3, 8.5), (0.3, 9.0), (0.3, 20.0)], str(tmp_path / "o.sqlite"), mode="new",
+                               extend=True)
+    other.certify(None, rows_other)
+    import pybill.scans.atlas as atm
+    orig = atm._certified_elsewhere
+    atm._certified_elsewhere = lambda paths, bs: {(0.3, 9.0): dict(
+        next(r for r in rows_other if r["c"] == 9.0), _store="o.sqlite", trace=0.5)} if paths else {}
+    try:
+        br, rows, rounds = at.atlas("0.3", "2:40:2", out, scan_fn=fake.scan, certify_fn=fake.certify,
+                                    continuation=False, islands_from=["o.sqlite"])
+    finally:
+        atm._certified_elsewhere = orig
+    (x,) = br
+    assert x["lo_by"] == "continuation" and x["lo"] == 9.0 and x["hi"] - x["lo"] <= 0.1
+    assert x["continued"]["source"] == "o.sqlite" and x["continued"]["end_reason"] == "certified in another store"

@@ -101,6 +101,9 @@ def register(sub):
     p.add_argument("--atlas", metavar="FILE.json", default=None,
                    help="with --adaptive: write the brackets, the island verdicts above them and the uncertified "
                         "ones to FILE.json (atomically)")
+    p.add_argument("--islands-from", metavar="STORE", action="append", default=[],
+                   help="with --adaptive: also follow the certified islands of this results store (a scan with "
+                        "other settings or seeds); repeatable")
     p.add_argument("--max-rounds", type=integer(0, 100), default=20,
                    help="with --adaptive: bisection rounds at most (default 20)")
     add_engine_args(p)
@@ -179,7 +182,8 @@ def cmd_scan(args):
     mode = "resume" if args.resume else ("overwrite" if args.overwrite else "new")
     if args.adaptive:
         return _adaptive(args, detect, mode)
-    for opt, v in (("--atlas", args.atlas), ("--max-rounds", args.max_rounds != 20)):
+    for opt, v in (("--atlas", args.atlas), ("--max-rounds", args.max_rounds != 20),
+                   ("--islands-from", args.islands_from)):
         if v:
             raise UserError(f"{opt} goes with --adaptive")
     wanted = set(pairs)
@@ -232,11 +236,12 @@ def _adaptive(args, detect, mode) -> int:
     with hold_outputs(("--out", args.out), ("--plot", args.plot), ("--atlas", args.atlas)):
         br, rows, rounds = atlas(args.b, args.c, args.out, seed=args.seed, detect=detect, mode=mode,
                                  max_rounds=args.max_rounds, progress=False if args.quiet else None,
-                                 **_run_options(args, dev))
+                                 islands_from=args.islands_from, **_run_options(args, dev))
         import pybill
         command = (f"pybill scan --b {args.b} --c {args.c} --seed {args.seed} --walkers {detect.walkers} "
                    f"--collisions {detect.collisions} --alpha {detect.alpha:g} --eps {detect.eps:g} "
                    f"--max-period {detect.max_period} --adaptive --max-rounds {args.max_rounds} --out {args.out}"
+                   + "".join(f" --islands-from {p}" for p in args.islands_from)
                    + (" --resume" if args.resume else ""))
         doc = atlas_json(br, stamp={"pybill": pybill.__version__, "command": command, "seed": args.seed,
                                     "settings": detect.to_dict(), "grid": {"b": args.b, "c": args.c},
@@ -257,8 +262,10 @@ def _adaptive(args, detect, mode) -> int:
             where = f"c-hat in ({_g(x['lo'])}, {_g(x['hi'])}]" + ("" if x["done"] else "  (not refined: --max-rounds)")
         if x.get("lo_by") == "continuation":
             e = x["continued"]
-            where += (f"  (lo: the period-{e['period']} island of c = {_g(e['from'])} followed by continuation, "
-                      f"certified; elliptic up to c = {e['end']:.4f})")
+            src = f" of {e['source']}" if e.get("source") else ""
+            where += (f"  (lo: the period-{e['period']} island{src} at c = {_g(e['from'])}"
+                      + (f", followed by continuation, certified; elliptic up to c = {e['end']:.4f})"
+                         if e["c"] > e["from"] else ", certified)"))
         extra = ("; island verdicts above, not certified: "
                  + ", ".join(f"c={_g(r['c'])} ({r['reason']})" for r in x["reappear"])) if x["reappear"] else ""
         print(f"b={_g(x['b']):<6s} {where}{extra}")

@@ -164,13 +164,25 @@ def continue_island(b: float, c: float, points, period: int, c_max: float, *, de
     return out
 
 
+def _certified_elsewhere(paths, bs) -> dict:
+    """{(b, c): row} of the largest certified island at each b in ``bs`` over the stores ``paths``."""
+    from .store import read_results
+    best = {}
+    for path in paths or ():
+        for r in read_results(path):
+            b, c = float(r["b"]), float(r["c"])
+            if b in bs and _certified(r) and (b not in best or c > best[b][0]):
+                best[b] = (c, dict(r, _store=os.path.basename(str(path))))
+    return {(b, c): r for b, (c, r) in best.items()}
+
+
 def _midpoint(lo: float, hi: float) -> float:
     return round((lo + hi) / 2, 9)
 
 
 def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_tol: float = 0.005,
           max_rounds: int = 20, mode: str = "auto", progress=None, scan_fn=None, certify_fn=None,
-          continuation: bool = True, continue_certify=None, **scan_kw):
+          continuation: bool = True, continue_certify=None, islands_from=(), **scan_kw):
     """Bracket ĉ(b) (module doc). b, c: the coarse grid (pybill scan's
     syntax or lists); out: the SQLite store (created, or resumed when it
     exists); scan_kw go to :func:`pybill.scans.runner.scan` (backend,
@@ -181,7 +193,11 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
     ``scan_fn``/``certify_fn`` replace scan and certify_stored (tests).
     continuation: follow each certified island at lo upward in c
     (:func:`continue_island`; ``continue_certify`` replaces its certifier);
-    a certified island found that way above lo becomes lo."""
+    a certified island found that way above lo becomes lo.
+    islands_from: other stores (paths) whose certified islands are followed
+    too (a certified island is a theorem however it was found: a scan with
+    other settings or seeds sees islands this one misses); only their
+    certificates count, never their "no island" verdicts."""
     from ..errors import UserError
     from .grid import grid
     from .islands import DetectSettings, certify_stored
@@ -203,6 +219,7 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
 
     rows = run(grid(b, c), first=True)
     cont, tried = {}, {}
+    others = _certified_elsewhere(islands_from, {float(r["b"]) for r in rows})
 
     def current():
         """The brackets with every certified island at lo followed upward (once per (b, lo))."""
@@ -212,6 +229,7 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
             if not new:
                 return br
             by = {(float(r["b"]), float(r["c"])): r for r in rows}
+            by.update({k: v for k, v in others.items() if k not in by or not _certified(by[k])})
             for x in new:
                 tried[x["b"]] = x["lo"]
                 r = by.get((x["b"], x["lo"]))
@@ -224,6 +242,20 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
                 if ext["c"] is not None:
                     cont[x["b"]] = ext
         return brackets(rows, abs_tol, rel_tol, cont)
+
+    for (bb, cc), r in sorted(others.items()):  # another store's largest certified island above this one's
+        lo_here = [float(x["c"]) for x in rows if float(x["b"]) == bb and _certified(x)]
+        if lo_here and cc <= max(lo_here):
+            continue
+        cont[bb] = {"from": cc, "c": cc, "period": int(r["period"]), "code": r["code"], "trace": float(r["trace"]),
+                    "end": cc, "end_reason": "certified in another store", "source": r["_store"]}
+        if continuation:
+            orb = r["evidence"]["island"]["orbit"]
+            c_max = max(float(x["c"]) for x in rows if float(x["b"]) == bb)
+            ext = continue_island(bb, cc, orb["points"], int(r["period"]), c_max, certify_fn=continue_certify)
+            if ext["c"] is not None:
+                cont[bb] = dict(ext, source=r["_store"])
+        tried[bb] = cont[bb]["c"]
 
     rounds = 0
     while rounds < int(max_rounds):
