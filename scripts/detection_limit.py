@@ -2,7 +2,8 @@
 finds an island, against the island's phase-space area, over seeds.
 
 Calibration tables: elliptic orbits followed in c by continuation
-(`pybill.orbits.continue_in_c`) from an island of the committed atlas store,
+(`pybill.orbits.continue_in_c`) from three islands of the paper grid
+(``FAMILIES``),
 so that along each family the island shrinks. Each island's area is measured
 independently of any LWD run (`pybill.orbits.island_area.island_area_mc`:
 Monte Carlo with noiseless orbits). Each table is then scanned with seeds
@@ -31,13 +32,13 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-#: (b, c of the stored island the family starts from, c values of the calibration tables)
+#: (b, c_start, a point (k, p) of the elliptic orbit of squash(b, c_start), its period, the c values
+#: of the calibration tables): three families followed by continuation from an island of the paper grid
 FAMILIES = [
-    (0.1, 8.0, [8.0, 8.1, 8.2, 8.3, 8.4, 8.5, 8.6, 8.65]),
-    (0.3, 9.5, [9.5, 9.6, 9.75, 9.9, 10.0, 10.1, 10.25, 10.35]),
-    (0.2, 10.0, [10.0, 10.1, 10.2, 10.25, 10.3]),
+    (0.1, 8.0, (0.43631971327230784, -0.682204099637692), 9, [8.0, 8.1, 8.2, 8.3, 8.4, 8.5, 8.6, 8.65]),
+    (0.3, 9.5, (0.16118076528197567, -5.551115123125783e-16), 4, [9.5, 9.6, 9.75, 9.9, 10.0, 10.1, 10.25, 10.35]),
+    (0.2, 10.0, (1.1102230246251565e-16, -0.15799915952547272), 8, [10.0, 10.1, 10.2, 10.25, 10.3]),
 ]
-STORE = os.path.join(ROOT, "figures", "atlas.sqlite")
 
 
 def _setting(text):
@@ -48,17 +49,14 @@ def _setting(text):
     return w, n
 
 
-def family_orbits(b, c_start, cs, store=STORE):
-    """[(c, PeriodicOrbit or None)]: the stored island of (b, c_start)
-    continued to each c in cs (None past the branch's end or where it is no
-    longer elliptic)."""
+def family_orbits(b, c_start, point, period, cs):
+    """[(c, PeriodicOrbit or None)]: the orbit of squash(b, c_start) through
+    ``point`` continued to each c in cs (None past the branch's end or where
+    it is no longer elliptic)."""
     from pybill.geometry import squash
     from pybill.orbits import make_orbit
     from pybill.orbits.continuation import continue_in_c
-    from pybill.scans.store import read_results
-    rows = {(r["b"], r["c"]): r for r in read_results(store)}
-    orb = rows[(b, c_start)]["evidence"]["island"]["orbit"]
-    o = make_orbit(squash(b, c_start), *orb["points"][0], orb["period"])
+    o = make_orbit(squash(b, c_start), *point, period)
     out, c_prev = [], c_start
     for c in cs:
         if o is not None and c != c_prev:
@@ -74,8 +72,8 @@ def measure_areas(progress=print):
     from pybill.geometry import squash
     from pybill.orbits.island_area import island_area_mc
     rows = []
-    for b, c0, cs in FAMILIES:
-        for c, o in family_orbits(b, c0, cs):
+    for b, c0, point, period, cs in FAMILIES:
+        for c, o in family_orbits(b, c0, point, period, cs):
             if o is None:
                 continue
             t0 = time.perf_counter()

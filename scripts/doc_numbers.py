@@ -109,8 +109,9 @@ def atlas_values(a: dict) -> dict:
         "atlas_uncertified": "; ".join(item(r) for r in a["uncertified"]) or "none",
         "atlas_continued": "; ".join(
             f"b = {_g(e['b'])}: the period-{e['period']} island of c = {_g(e['from'])}, certified at "
-            f"c = {_g(e['c'])} (elliptic up to {e['end']:.4f})" for e in a.get("continued", [])) or "none",
-        "atlas_by_continuation": ", ".join(_g(x["b"]) for x in a["c_hat"] if x.get("lo_by") == "continuation")
+            f"c = {_g(e['c'])} (elliptic up to {e['end']:.4f})" for e in a.get("continued", []) if e.get("is_lo"))
+        or "none",
+        "atlas_by_continuation": ", ".join(_g(e["b"]) for e in a.get("continued", []) if e.get("is_lo"))
         or "none",
     }
 

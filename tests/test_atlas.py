@@ -75,7 +75,7 @@ def test_the_bisection_brackets_c_hat_within_the_tolerance(tmp_path):
                                continuation=False)
     assert rounds2 == 0 and br2 == br and fake.calls[0][1] == "resume"
     doc = at.atlas_json(br, stamp={"seed": 1})
-    assert doc["seed"] == 1 and doc["c_hat"][0] == {"b": 0.3, "lo": b3["lo"], "hi": b3["hi"], "lo_by": "scan"}
+    assert doc["seed"] == 1 and doc["c_hat"][0] == {"b": 0.3, "lo": b3["lo"], "hi": b3["hi"]}
     assert doc["reappear"] == [{"b": 0.9, "c": 36.0, "period": 2, "code": "lr", "reason": "no convergence"}]
 
 
@@ -97,7 +97,7 @@ def test_adaptive_cli_on_one_table_column(tmp_path, capsys):
     assert png.stat().st_size > 5000
     from pybill.scans.store import read_results
     rows = {r["c"]: r for r in read_results(str(out))}
-    if x["lo_by"] == "scan":
+    if not doc["continued"] or not doc["continued"][0]["is_lo"]:
         assert rows[x["lo"]]["island"] and rows[x["lo"]]["evidence"]["certificate"]["certified"]
     else:  # a certified island of the scan, followed upward in c by continuation and certified at lo
         (ext,) = doc["continued"]

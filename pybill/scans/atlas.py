@@ -271,11 +271,14 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
 
 
 def atlas_json(br, *, stamp: dict | None = None) -> dict:
-    """The atlas file: {**stamp, "c_hat": [{b, lo, hi}], "unbracketed": [b ...],
-    "reappear": [{b, c, period, code, reason}], "uncertified": [...]}."""
+    """The atlas file: {**stamp, "c_hat": [{b, lo, hi}], "continued": [{b,
+    from, c, end, end_reason, period, code, trace, is_lo, (source)}],
+    "unbracketed": [b ...], "reappear": [{b, c, period, code, reason}],
+    "uncertified": [...]}; ``is_lo``: that continuation gives ĉ(b)'s lo."""
     return {**(stamp or {}),
-            "c_hat": [{"b": x["b"], "lo": x["lo"], "hi": x["hi"], "lo_by": x.get("lo_by", "scan")} for x in br],
-            "continued": [{"b": x["b"], **x["continued"]} for x in br if x.get("continued")],
+            "c_hat": [{"b": x["b"], "lo": x["lo"], "hi": x["hi"]} for x in br],
+            "continued": [{"b": x["b"], **x["continued"], "is_lo": x.get("lo_by") == "continuation"}
+                          for x in br if x.get("continued")],
             "unbracketed": [x["b"] for x in br if not x["done"]],
             "reappear": [{"b": x["b"], **r} for x in br for r in x["reappear"]],
             "uncertified": [{"b": x["b"], **r} for x in br for r in x["uncertified"]]}
