@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pybill.lwd.driver as driver
+import pybill.lwd.steppers as steppers
 from pybill.cli import main as cli
 from population_kit import engine
 
@@ -56,7 +57,7 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
     full, cut = tmp_path / "full.npz", tmp_path / "cut.npz"
     assert main(ARGS + ["--out", str(full)]) == 0
     name = "block_uniforms" if path == "device-blocks" else "GroupUniforms"
-    real = getattr(driver, name)
+    real = getattr(steppers, name)  # (the strategies draw the uniforms)
     calls = {"n": 0}
 
     def interrupt(*a, **kw):  # (the 4th launch, blocks 31-40, or block 37)
@@ -65,11 +66,11 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
             raise KeyboardInterrupt
         return real(*a, **kw)
 
-    monkeypatch.setattr(driver, name, interrupt)
+    monkeypatch.setattr(steppers, name, interrupt)
     assert main(ARGS + ["--out", str(cut)]) == 130
     z = _load(cut)
     assert int(z["block"]) == 30 and not bool(z["complete"]) and z["ess"].shape == (30, 1)
-    monkeypatch.setattr(driver, name, real)
+    monkeypatch.setattr(steppers, name, real)
     assert main(ARGS + ["--out", str(cut), "--resume"]) == 0
     a, b = _load(full), _load(cut)
     for key in ("Lambda", "k", "p", "v", "ids", "history_k", "history_p", "ess", "log_mean_w", "ancestors",

@@ -145,9 +145,11 @@ def _both(monkeypatch, system, alpha, blocks, **kw):
     kw.setdefault("engine", engine())
     run = LWD(system, alpha, **kw)
     a = run.run(blocks, progress=False)
-    assert run._kern is not None and run._device_blocks(run.population) is not None  # (the device path ran)
+    assert run.stepper.name == "device-blocks"  # (the device path ran)
     monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 0)
-    b = LWD(system, alpha, **kw).run(blocks, progress=False)
+    host = LWD(system, alpha, **kw)
+    b = host.run(blocks, progress=False)
+    assert host.stepper.name == "host-resampling"
     monkeypatch.setattr(driver, "DEVICE_RESAMPLING_MIN_WALKERS", 0)  # (block by block, weights on the device)
     c = LWD(system, alpha, **kw).run(blocks, progress=False)
     monkeypatch.undo()
@@ -224,7 +226,7 @@ def test_resampling_on_the_device_equals_numpy(monkeypatch, tmp_path):
     kw = dict(n_walkers=n, tau=2, seed=9, history_len=20, history_walkers=500, engine=engine(), warmup=2)
     dev = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(tmp_path / "a.npz"), checkpoint_every=7, **kw)
     a = dev.run(15, progress=False)
-    assert dev._anc_on_device and dev._kern.src is not None  # (the device resampled)
+    assert dev.stepper.name == "device-resampling" and dev.ancestry.on_device  # (the device resampled)
     monkeypatch.setattr(driver, "DEVICE_RESAMPLING", False)
     b = LWD(squash(0.6, 1.6), -1.0, **kw).run(15, progress=False)
     _same(a, b)
@@ -270,3 +272,44 @@ def test_switching_the_resampling_between_blocks_keeps_the_run(monkeypatch):
     host = LWD(squash(0.6, 1.6), -1.0, **kw)
     host.run(12, progress=False)
     assert np.array_equal(mixed.snapshot()["ancestor"], host.snapshot()["ancestor"])
+
+
+def _snap_same(a, b):
+    sa, sb = a.snapshot(), b.snapshot()
+    for key in ("k", "p", "v", "ids", "ancestor", "history_k", "history_p", "step", "block"):
+        assert np.asarray(sa[key]).tobytes() == np.asarray(sb[key]).tobytes(), key
+
+
+@pytest.mark.parametrize("first, then", [("device-resampling", "host-resampling"),
+                                         ("device-blocks", "host-resampling")])
+def test_the_strategy_changes_at_a_resume_and_the_run_does_not(monkeypatch, tmp_path, first, then):
+    """A run checkpointed under one strategy and resumed under another
+    (forced), then under the first again: the same parents (walkers, ids,
+    ancestors), records and history as the run made under the host
+    strategy alone, bit for bit, snapshot and resume included."""
+    from pybill.lwd import NpzBackend
+    n = 9000 if first == "device-resampling" else 300
+    monkeypatch.setattr(driver, "DEVICE_RESAMPLING_MIN_WALKERS", 0 if first == "device-resampling" else 1 << 40)
+    kw = dict(n_walkers=n, tau=1, seed=6, history_len=5, engine=engine(), warmup=1,
+              history_walkers=200 if first == "device-resampling" else "all")  # (whole blocks: every slot)
+    path = tmp_path / "s.npz"
+
+    def force(strategy):
+        monkeypatch.setattr(driver, "DEVICE_RESAMPLING", strategy == "device-resampling")
+        monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 8192 if strategy == "device-blocks" else 0)
+
+    runs, total = [], 0
+    for strategy, blocks in ((first, 5), (then, 4), (first, 3)):
+        force(strategy)
+        run = LWD(squash(0.6, 1.6), -1.0, backend=NpzBackend(path), resume=bool(runs), **kw)
+        run.run(blocks, progress=False)
+        total += blocks
+        assert run.stepper.name == strategy and int(run.snapshot()["block"]) == total
+        runs.append(run)
+    force("host-resampling")
+    ref = LWD(squash(0.6, 1.6), -1.0, **kw)
+    b = ref.run(12, progress=False)
+    assert ref.stepper.name == "host-resampling"
+    _same(runs[-1].result(), b)
+    _snap_same(runs[-1], ref)
+    assert b.ancestors[0] < n  # (walkers were cloned)

@@ -119,7 +119,7 @@ def test_library_resume_after_break_equals_plain_run(eng, tmp_path, monkeypatch,
     ref = _plain(eng, 30, **kw)
     path = tmp_path / "r.npz"
     part = LWD(T, -1.0, engine=eng, backend=NpzBackend(path), **kw)
-    assert part._ring_history == (ring == "engine-ring")
+    assert part.recorder.in_ring == (ring == "engine-ring")
     for st in part.sample(30):
         if st.block == 13:
             break

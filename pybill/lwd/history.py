@@ -40,7 +40,7 @@ import numpy as np
 from ..errors import UserError
 from .keys import STREAM_HISTORY, generator
 
-__all__ = ["HISTORY_WALKERS", "history_slots", "SampledHistory"]
+__all__ = ["HISTORY_WALKERS", "history_slots", "Recorder", "SampledHistory"]
 
 #: default number of recorded walkers per table (all walkers up to this many)
 HISTORY_WALKERS = 10_000
@@ -100,3 +100,62 @@ class SampledHistory:
             raise UserError(f"stored history has shapes {hk.shape}, {hp.shape}; expected (<= {self.m}, {self.S})")
         self.count = 0
         self.push(hk, hp)
+
+
+class Recorder:
+    """Where an LWD run keeps its history, in one place: the S columns
+    ``slots`` of the last m collisions, in the population's own ring when
+    N m <= ``budget`` (``in_ring``: no reads per block), else in a host
+    ``SampledHistory`` filled after every block from a ring of min(m, tau)
+    rows (``Population.track``/``tracked`` where the population declares
+    TRACK, else ``history(slots)``)."""
+
+    def __init__(self, m: int, slots, N: int, budget: int):
+        self.m, self.slots = int(m), slots
+        self.in_ring = 0 < self.m and N * self.m <= budget
+        self.host = SampledHistory(self.m, slots.size)
+        self._tracking = False
+
+    @property
+    def on_host(self) -> bool:
+        """Whether the rows are read after every block into the host ring."""
+        return bool(self.m) and not self.in_ring
+
+    def ring_len(self, tau: int) -> int:
+        """The rows of the population's ring."""
+        return self.m if self.in_ring else min(self.m, tau)
+
+    def start(self, pop, caps) -> None:
+        """Before the blocks of a ``sample`` call: tracked slots where the
+        population offers them (read with each advance, no extra sync)."""
+        from ..engine.protocol import TRACK
+        self._tracking = self.on_host and TRACK in caps
+        if self._tracking and not pop.tracking:
+            pop.track(self.slots)
+
+    def after_block(self, pop) -> None:
+        """The rows of the block just advanced into the host ring (when it is there)."""
+        if self.on_host:
+            self.host.push(*(pop.tracked() if self._tracking else pop.history(self.slots)))
+
+    def arrays(self, pop):
+        """(history_k, history_p), each (m, S), oldest first."""
+        if self.in_ring:
+            return pop.history(self.slots)
+        return self.host.arrays()
+
+    def restore(self, snap, N: int):
+        """Resume from a checkpoint ``snap``: the rows for the population's
+        ring ((hk, hp), each (rows, N); unrecorded slots 0, never read), or
+        None when the host ring takes them (loaded here)."""
+        if "history_slots" in snap and not np.array_equal(snap["history_slots"], self.slots):
+            raise UserError("resume: the stored history records other walkers (history_slots differ)")
+        if not self.in_ring:
+            if self.m:
+                self.host.load(snap["history_k"], snap["history_p"])
+            return None
+        hk = np.zeros((snap["history_k"].shape[0], N))
+        hp = np.zeros_like(hk)
+        hk[:, self.slots] = snap["history_k"]
+        hp[:, self.slots] = snap["history_p"]
+        return hk, hp

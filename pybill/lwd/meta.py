@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import UserError
 
-__all__ = ["LWD_FORMAT", "RESUME_FIELDS", "check_resume", "device_kind", "table_fingerprint"]
+__all__ = ["LWD_FORMAT", "RESUME_FIELDS", "SNAPSHOT_FIELDS", "check_resume", "check_snapshot", "device_kind", "table_fingerprint"]
 
 #: the version of the LWD run format, stored as the meta entry ``format``:
 #: it names the arithmetic that decides a run's random stream. 2: integer
@@ -137,3 +137,20 @@ def check_resume(stored: dict, given: dict, allow_other_device: bool = False) ->
             show = (lambda x: x.tolist() if isinstance(x, np.ndarray) else x)
             raise UserError(f"resume: {key} differs: stored {show(s)!r}, given {show(g)!r}")
     return moved
+
+
+#: what every checkpoint of ``pybill.lwd.LWD`` holds
+SNAPSHOT_FIELDS = ("k", "p", "v", "ids", "step", "block", "ancestor", "history_k", "history_p")
+
+
+def check_snapshot(backend):
+    """(meta, snapshot) of the checkpoint a backend holds, or a UserError:
+    none, or one that lacks a field of ``SNAPSHOT_FIELDS``."""
+    meta, snap = backend.get("meta"), backend.get("snapshot")
+    if meta is None or snap is None:
+        raise UserError("resume: the backend holds no checkpoint")
+    missing = [k for k in SNAPSHOT_FIELDS if k not in snap]
+    if missing:
+        raise UserError(f"resume: the stored checkpoint lacks {', '.join(missing)} (damaged, or not written "
+                        "by pybill.lwd.LWD)")
+    return meta, snap
