@@ -224,7 +224,8 @@ __kernel void lwd_ancestry(__global const long *src, __global const int *anc, __
  * g nw + nw - 1); a work item advances lanes of PYB_W consecutive walkers of
  * its group (vector chunks lid, lid + L, ...). Per block b:
  *   1. every walker advances tau collisions (pyb_collision.h; history ring
- *      row n % hlen at hk[row * hstride + slot]); x = alpha_g logA;
+ *      row n % hlen at hk[row * hstride + hcol[slot]], none where hcol[slot]
+ *      < 0: walkers.cl's map); x = alpha_g logA;
  *   2. the maximum and minimum of x (all: a local reduction); all equal:
  *      the identity;
  *   3. all: x = wexp(x - max) (in place);
@@ -250,7 +251,8 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
                          __global double *xg, __global int *srcg, __global const double *U,
                          __global const double *alpha, __global double *rec, __global long *recq,
                          __global int *reci, __global ulong *ctr, __global const ulong *keyhi,
-                         __global real *hk, __global real *hp, const uint hlen, const uint hstride,
+                         __global real *hk, __global real *hp, __global const int *hcol, const uint hlen,
+                         const uint hstride,
                          const uint nw, const uint G, const uint nblocks, const uint tau, const ulong step0,
                          const ulong seed, const real eps, const double scale)
 {
@@ -316,9 +318,10 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
                 const ulong row = n % hlen;
                 for (int l = 0; l < PYB_W; l++) {
                     const uint j = c * PYB_W + l;
-                    if (j < nw) {
-                        hk[row * hstride + base + j] = kl[l];
-                        hp[row * hstride + base + j] = pl[l];
+                    const int col = j < nw ? hcol[base + j] : -1;
+                    if (col >= 0) {
+                        hk[row * hstride + (uint)col] = kl[l];
+                        hp[row * hstride + (uint)col] = pl[l];
                     }
                 }
 #endif

@@ -15,7 +15,10 @@
  *   v0, v1 unit tangent vector (dr, dv) in the orthogonal section
  *   tidx   table index (int), ids (ulong) stable walker id
  *   logA   log-stretch accumulated by this launch (added to the buffer)
- *   hk, hp history ring, row r at hk[r * npad ...], hlen rows
+ *   hk, hp history ring, row r at hk[r * hstride ...], hlen rows; hcol (int,
+ *          npad) the ring column of each slot, -1: not recorded (all
+ *          walkers: the identity, hstride = npad; a sample of S slots:
+ *          columns 0 .. S - 1, hstride = S padded to PYB_W)
  */
 #include "pyb_config.h" /* every build switch set (pybill.engine.config) */
 #include "pyb_walker.h"
@@ -54,7 +57,10 @@ PYB_INLINE real pyb_spread(real p, ulong id)
  *      kick's Jacobian in (k, p) is 1) and its stretch enters logA too
  *      (docs/noise.md);
  *   4. [PYB_HISTORY] every hevery-th collision (global count) the phase point
- *      goes to history row ((count / hevery) - 1) mod hlen.
+ *      of slot i goes to history row ((count / hevery) - 1) mod hlen, column
+ *      hcol[i] (nothing when hcol[i] < 0): one vector store when the work
+ *      item's columns are PYB_W consecutive aligned ones (the identity map),
+ *      else one store per recorded lane.
  * acc = 0: logA = this launch's log-stretch; acc = 1: added to logA (the
  * later launches of a split advance).
  * [PYB_GATHER] the resampling's copy fused into the first launch after it
@@ -80,8 +86,8 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
                       __global const int *tidx, __global const ulong *ids, __global real *logA,
                       __global const real *pk, __global const int *toff,
                       const uint nsteps, const ulong step0, const ulong seed, const real eps,
-                      __global real *hk, __global real *hp, const uint hlen, const uint hevery,
-                      const uint nvec, const uint acc
+                      __global real *hk, __global real *hp, __global const int *hcol, const uint hstride,
+                      const uint hlen, const uint hevery, const uint nvec, const uint acc
 #if PYB_GATHER
                       , __global const long *src, __global const real *ko, __global const real *po,
                       __global const real *v0o, __global const real *v1o, __global int *tidx2,
@@ -180,6 +186,17 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
      * ((n + 1) / hevery - 1) % hlen; hr = (n + 1) % hevery, hrow that row */
     uint hr = (uint)((step0 + 1) % hevery);
     uint hrow = (uint)((((step0 + 1) / hevery) + hlen - 1) % hlen);
+    /* the ring columns of this work item's lanes (-1: not recorded; a
+     * padding work item records nothing) */
+    int hc[PYB_W];
+    int hany = 0, hvec = act;
+    for (int l = 0; l < PYB_W; l++) {
+        hc[l] = act ? hcol[g * PYB_W + l] : -1;
+        hany = hany | (hc[l] >= 0);
+        hvec = hvec && hc[l] == hc[0] + l;
+    }
+    hvec = hvec && hc[0] >= 0 && hc[0] % PYB_W == 0;
+    const uint hsv = hstride / PYB_W, hc0 = hvec ? (uint)hc[0] / PYB_W : 0;
 #endif
 #if PYB_HOLES
     /* each lane: alive, its flight time so far, the point it escaped at */
@@ -225,10 +242,21 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
         }
 #endif
 #if PYB_HISTORY
-        if (act && hr == 0) {
+        if (hany && hr == 0) {
             const ulong row = hrow;
-            VSTORER(K, row * nvec + g, hk);
-            VSTORER(Pp, row * nvec + g, hp);
+            if (hvec) {
+                VSTORER(K, row * hsv + hc0, hk);
+                VSTORER(Pp, row * hsv + hc0, hp);
+            } else {
+                real kx[PYB_W], px[PYB_W];
+                VSTORER(K, 0, kx);
+                VSTORER(Pp, 0, px);
+                for (int l = 0; l < PYB_W; l++)
+                    if (hc[l] >= 0) {
+                        hk[row * hstride + (uint)hc[l]] = kx[l];
+                        hp[row * hstride + (uint)hc[l]] = px[l];
+                    }
+            }
         }
         if (++hr == hevery) { /* the next collision's counters */
             hr = 0;

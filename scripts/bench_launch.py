@@ -87,7 +87,7 @@ def main():
                              "aa": buf(4 * n), "ab": buf(4 * n), "pk": pop._pk, "toff": pop._toff,  # noqa: SLF001
                              "xg": buf(8 * n), "srcg": buf(4 * n), "U": buf(8), "alpha": buf(8), "rec": buf(16),
                              "recq": buf(8), "reci": buf(8), "ctr": buf(8), "keyhi": buf(8), "hk": h["hk"],
-                             "hp": h["hp"], "hlen": 2, "hstride": pop._npad, "nw": n, "G": 1,  # noqa: SLF001
+                             "hp": h["hp"], "hcol": h["hcol"], "hlen": 2, "hstride": pop._npad, "nw": n, "G": 1,  # noqa: SLF001
                              "nblocks": 0, "tau": 1, "step0": 0, "seed": 1, "eps": 1e-3, "scale": 2.0 ** 40},
               ((8,), (8,)))]
     for kname, call_args, size in cases:

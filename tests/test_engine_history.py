@@ -170,17 +170,16 @@ def test_history_of_chosen_slots_is_those_columns(eng):
             assert b.shape == (min(2 * i + 2, 5), 5) and np.array_equal(a[:, slots], b)
 
 
-def test_history_by_slot_and_tracked_rows(eng):
+def test_history_by_slot(eng):
     """history_trace=False: column i holds what slot i recorded, whoever was
     there (a numpy emulation: the points read after every collision, in
-    slot order, never permuted); track(slots) returns each advance's rows."""
+    slot order, never permuted), after every advance."""
     rng = np.random.default_rng(7)
     k, p = random_phase_points(T, 25, 5)
     kw = dict(eps=1e-3, seed=3, tangent=True)
     slot = Population(eng, T, k, p, history_len=6, history_trace=False, **kw)
     ref = Population(eng, T, k, p, **kw)
     slots = np.array([1, 2, 8, 24])
-    slot.track(slots)
     rows = []
     for b in range(7):
         for _ in range(2):
@@ -188,10 +187,10 @@ def test_history_by_slot_and_tracked_rows(eng):
             st = ref.to_host()
             rows.append((st.k, st.p))
         slot.advance(2)
-        tk, tp = slot.tracked()
-        assert tk.shape == (2, 4)
-        assert np.array_equal(tk, np.array([r[0][slots] for r in rows[-2:]]))
-        assert np.array_equal(tp, np.array([r[1][slots] for r in rows[-2:]]))
+        tk, tp = slot.history(slots)
+        assert tk.shape == (min(len(rows), 6), 4)
+        assert np.array_equal(tk, np.array([r[0][slots] for r in rows[-6:]]))
+        assert np.array_equal(tp, np.array([r[1][slots] for r in rows[-6:]]))
         idx = np.sort(rng.integers(0, 25, 25))
         slot.gather(idx)
         ref.gather(idx)
@@ -269,8 +268,8 @@ def test_gather_fused_into_advance_is_exact(eng, n, keyed, monkeypatch):
 
 @pytest.mark.parametrize("n", [61, 200])
 def test_history_of_recorded_slots_only(eng, n):
-    """history_slots: the ring records only those slots; their history and
-    tracked rows, and every walker, equal those of a population recording
+    """history_slots: the ring records only those slots; their history
+    after every advance, and every walker, equal those of a population recording
     all slots, bit for bit, through fused gathers; other slots and a size
     change are refused."""
     k, p = random_phase_points(T, n, 31)
@@ -278,11 +277,10 @@ def test_history_of_recorded_slots_only(eng, n):
     kw = dict(eps=1e-3, seed=9, history_len=4, history_trace=False)
     part = Population(eng, T, k, p, history_slots=slots, **kw)
     full = Population(eng, T, k, p, **kw)
-    part.track(slots), full.track(slots)
     rng = np.random.default_rng(32)
     for _ in range(3):
         part.advance(3), full.advance(3)
-        for x, y in zip(part.tracked(), full.tracked()):
+        for x, y in zip(part.history(slots), full.history(slots)):
             assert np.array_equal(x, y)
         idx = np.sort(rng.integers(0, n, n))
         part.gather(idx), full.gather(idx)

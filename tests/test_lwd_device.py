@@ -94,11 +94,11 @@ def test_device_weights_equal_numpy_weights(G, n):
 
 def test_the_parents_can_stay_on_the_device():
     """resample_one(read_parents=False) gives the same block with the
-    parents left on the device; parents_at reads some of them; a gather
-    from the device's parents alone (indices None) needs them for the
-    sampled slots and gives the walkers of the gather from host indices."""
+    parents left on the device; a gather from the device's parents alone
+    (indices None) gives the walkers and the sampled slots' history of the
+    gather from host indices (the history is kept by slot: no parents
+    needed for it)."""
     from pybill.engine import Population
-    from pybill.errors import UserError
     from pybill.lwd.device import LWDKernels
     eng = engine()
     t = squash(0.6, 1.6)
@@ -122,10 +122,7 @@ def test_the_parents_can_stay_on_the_device():
             pop.gather(full, check=False, device_indices=kern.src)
         else:
             assert r[5] is None
-            assert np.array_equal(kern.parents_at(slots), full[slots])
-            with pytest.raises(UserError, match="needs slot_parents"):
-                pop.gather(None, device_indices=kern.src)
-            pop.gather(None, device_indices=kern.src, slot_parents=kern.parents_at(slots))
+            pop.gather(None, device_indices=kern.src)
         pop.advance(2)
         out.append((pop.to_host(), pop.history(slots)))
     a, b = out
@@ -169,6 +166,17 @@ def test_whole_blocks_equal_block_by_block(monkeypatch, alpha, tau, n):
     a, b = _both(monkeypatch, squash(0.6, 1.6), alpha, 40, n_walkers=n, tau=tau, seed=11, history_len=20)
     _same(a, b)
     assert a.ancestors[0] < n and np.any(a.ess < n)  # (walkers were cloned)
+
+
+def test_whole_blocks_record_the_sampled_slots_through_the_map(monkeypatch):
+    """A sample of the slots recorded (history_walkers < n): lwd_blocks
+    stores them through the population's slot -> column map, as the advance
+    kernel of the block-by-block path does: the same history, bit for bit."""
+    a, b = _both(monkeypatch, squash(0.6, 1.6), -1.0, 20, n_walkers=300, tau=2, seed=12, history_len=15,
+                 history_walkers=41)
+    _same(a, b)
+    assert a.history_k.shape == (15, 41) and np.array_equal(a.history_slots, b.history_slots)
+    assert a.ancestors[0] < 300  # (walkers were cloned)
 
 
 def test_whole_blocks_alpha_zero_is_the_identity(monkeypatch):

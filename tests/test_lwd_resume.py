@@ -108,29 +108,28 @@ def test_kill_9_at_random_moments_then_resume_equals_a_run_without_checkpoints(e
     _same(ref, z)
 
 
-@pytest.mark.parametrize("ring", ["engine-ring", "host-ring"])
-def test_library_resume_after_break_equals_plain_run(eng, tmp_path, monkeypatch, ring):
+@pytest.mark.parametrize("recorded", [20, "all"])
+def test_library_resume_after_break_equals_plain_run(eng, tmp_path, monkeypatch, recorded):
     """sample() stopped by the caller writes its checkpoint (finally); the
-    resumed run equals the plain one, for the history kept in the engine's
-    ring (small runs) and in the host ring (large runs; forced here)."""
-    if ring == "host-ring":
-        monkeypatch.setattr(driver, "RING_BUDGET", 0)
-    kw = dict(n_walkers=50, tau=3, seed=11, warmup=4, history_len=7, history_walkers=20)
+    resumed run equals the plain one, for a sample of the slots recorded
+    (the ring's columns through the slot -> column map) and for all of them
+    (the identity map). (Block by block: a break stops whole blocks on the
+    device only at the end of a launch, test_lwd_device.py.)"""
+    monkeypatch.setattr(driver, "DEVICE_BLOCKS_MAX_WALKERS", 0)
+    kw = dict(n_walkers=50, tau=3, seed=11, warmup=4, history_len=7, history_walkers=recorded)
     ref = _plain(eng, 30, **kw)
     path = tmp_path / "r.npz"
     part = LWD(T, -1.0, engine=eng, backend=NpzBackend(path), **kw)
-    assert part.recorder.in_ring == (ring == "engine-ring")
     for st in part.sample(30):
         if st.block == 13:
             break
+    assert (part.population.history_slots is None) == (recorded == "all")
     assert int(_load(path)["block"]) == 13 and not bool(_load(path)["complete"])
     again = LWD(T, -1.0, engine=eng, backend=NpzBackend(path), resume=True, **kw)
     res = again.run(17, progress=False)
     _same(ref, _load(path))
-    assert np.array_equal(res.history_k, ref.history_k) and res.history_k.shape == (7, 20)
-    if ring == "host-ring":  # both places hold the same history
-        monkeypatch.undo()
-        assert np.array_equal(_plain(eng, 30, **kw).history_p, ref.history_p)
+    S = 50 if recorded == "all" else recorded
+    assert np.array_equal(res.history_k, ref.history_k) and res.history_k.shape == (7, S)
 
 
 def test_checkpoint_reads_only_and_costs_the_snapshot(eng, tmp_path):

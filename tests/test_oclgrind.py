@@ -155,10 +155,10 @@ def case_gather(make):
                 ck=c.k, idx=idx)
 
 
-def case_shadow(make):
-    """history_slots: the shadow population of the sampled walkers (take
-    kernel, its own advance), through a fused gather with keyed ids and a
-    plain one, against a population recording every slot"""
+def case_sampled(make):
+    """history_slots: the advance stores the sampled slots through the slot
+    -> column map (per-lane stores), through a fused gather with keyed ids
+    and a plain one, against a population recording every slot"""
     from pybill.engine import Population
     from pybill.geometry import squash
     t = squash(0.4, 8.59)
@@ -177,11 +177,10 @@ def case_shadow(make):
         pop.advance(2)
         pop.gather(idx[::-1])
         pop.advance(1)
-    sk, sp, sv, _, sids = part._shadow.to_host()
     a, b = part.to_host(), full.to_host()
     hk, hp = part.history(slots)
     fk, fp = full.history(slots)
-    return dict(sk=sk, sp=sp, sv=sv, sids=sids, ak=a.k, ap=a.p, av=a.v, aids=a.ids, bk=b.k, hk=hk, hp=hp,
+    return dict(ak=a.k, ap=a.p, av=a.v, aids=a.ids, bk=b.k, bp=b.p, bv=b.v, bids=b.ids, hk=hk, hp=hp,
                 fk=fk, fp=fp, slots=slots)
 
 
@@ -438,12 +437,11 @@ def test_gather_on_oclgrind(grind):
     assert np.unique(r["ck"][:3]).size == 3
 
 
-def test_shadow_history_on_oclgrind(grind):
-    r = clean(grind, "shadow")
+def test_sampled_history_on_oclgrind(grind):
+    r = clean(grind, "sampled")
     sl = r["slots"]
-    for a, b in (("sk", "ak"), ("sp", "ap"), ("sv", "av"), ("sids", "aids")):
-        assert np.array_equal(r[a], r[b][sl])
-    assert np.array_equal(r["ak"], r["bk"])
+    for a, b in (("ak", "bk"), ("ap", "bp"), ("av", "bv"), ("aids", "bids")):
+        assert np.array_equal(r[a], r[b])
     assert r["hk"].shape == (3, sl.size)
     assert np.array_equal(r["hk"], r["fk"]) and np.array_equal(r["hp"], r["fp"])
     assert np.array_equal(r["hk"][-1], r["ak"][sl])

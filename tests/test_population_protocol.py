@@ -17,7 +17,6 @@ from pybill.lwd.reference import ReferencePopulation
 #: capability -> what makes it true of a class
 PROBES = {pr.ADVANCE_OUT: lambda c: "out" in inspect.signature(c.advance).parameters,
           pr.GATHER_UNCHECKED: lambda c: "check" in inspect.signature(c.gather).parameters,
-          pr.TRACK: lambda c: callable(getattr(c, "track", None)),
           pr.HISTORY_BY_SLOT: lambda c: "history_trace" in inspect.signature(c).parameters,
           pr.HISTORY_SLOTS: lambda c: "history_slots" in inspect.signature(c).parameters,
           pr.RESTART_STEP: lambda c: "step" in inspect.signature(c).parameters,

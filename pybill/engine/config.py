@@ -12,7 +12,7 @@ that the two agree).
 ``Engine.config(**fields)`` gives the engine's configuration (width,
 precision, sub-group branches, the piece layout, its expert ``options``)
 with the given fields; ``KernelConfig.replace(**fields)`` a variant (the
-fused gather, the copy kernel, the shadow's history, LWD's sizes in
+fused gather, the copy kernel, LWD's sizes in
 ``extra``).
 """
 from __future__ import annotations

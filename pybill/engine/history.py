@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InternalError, UserError
+from ..errors import InternalError
 
 __all__ = ["LazyHistory"]
 
@@ -100,75 +100,3 @@ class LazyHistory:
         if todo.any():  # pragma: no cover - _prune keeps every map a live row needs
             raise InternalError("lazy history: a recorded row is older than the gather maps")
         return outs[0], outs[1]
-
-
-class SlotReader:
-    """Reads, with every ``Population.advance``, the history ring rows of a
-    fixed set of walker slots into host arrays -- one device take per ring
-    and one non-blocking copy, enqueued before ``advance`` reads back the
-    log-stretch, so it adds no host-device synchronisation of its own. A
-    population with ``history_slots`` keeps its sampled slots' rows in a
-    shadow's ring (``pybill.engine.shadow``): then the whole (small) ring is
-    read with one plain non-blocking copy per ring, no take, and the columns
-    of ``slots`` are picked on the host.
-
-    pop: the Population (history_len H >= 1); slots: (S,) slots in [0, N).
-    After an advance, ``rows(step, r)`` returns (hk, hp), each (r, S), the
-    last r <= H recorded rows, oldest first (host float64 copies)."""
-
-    def __init__(self, pop, slots):
-        import pyopencl as cl
-        import pyopencl.array as cla
-        self.slots = np.asarray(slots, np.int64)
-        H, q = pop.history_len, pop.engine.queue
-        if not H:
-            raise UserError("tracking slots needs history_len >= 1")
-        S = self.slots.size
-        self.H, self.S = H, S
-        dt = pop.engine.dtype
-        self._cl = cl
-        shadow = getattr(pop, "sampled_history", None)
-        if shadow is not None:
-            # columns of the shadow's ring (None: all of them, in order)
-            cols = np.searchsorted(shadow.slots, self.slots)
-            self._cols = None if np.array_equal(cols, np.arange(shadow.S)) else cols
-            self._shadow = shadow
-            self._stride = shadow.spad
-            self._host = [np.empty((H, shadow.spad), dt) for _ in range(2)]
-            return
-        self._shadow = None
-        stride = pop.history_ring()[1]
-        flat = (np.arange(H, dtype=np.int64)[:, None] * stride + self.slots[None, :]).ravel()
-        self._idx = cla.to_device(q, flat.astype(np.int32 if flat.max(initial=0) < 2**31 else np.int64))
-        self._dev = [cla.empty(q, H * S, dt) for _ in range(2)]
-        self._host = [np.empty((H, S), dt) for _ in range(2)]
-        self._stride = stride
-
-    def enqueue(self, pop) -> None:
-        """Enqueue the takes and the copies (called by advance)."""
-        import pyopencl.array as cla
-        q = pop.engine.queue
-        if self._shadow is not None:
-            if pop.sampled_history is not self._shadow:
-                raise UserError("the population's sampled slots changed: track the slots again")
-            for name, host in zip(("hk", "hp"), self._host):
-                self._cl.enqueue_copy(q, host, self._shadow.hist[name], is_blocking=False)
-            return
-        hist, stride = pop.history_ring()
-        if stride != self._stride:
-            raise UserError("the population size changed: track the slots again")
-        for name, dev, host in zip(("hk", "hp"), self._dev, self._host):
-            ring = cla.Array(q, (self.H * self._stride,), pop.engine.dtype, data=hist[name])
-            cla.take(ring, self._idx, out=dev, queue=q)
-            self._cl.enqueue_copy(q, host, dev.data, is_blocking=False)
-
-    def rows(self, step: int, r: int):
-        r = min(int(r), self.H)
-        order = np.arange(step - r, step) % self.H
-        out = []
-        for host in self._host:
-            a = host[order]
-            if self._shadow is not None:
-                a = a[:, :self._shadow.S] if self._cols is None else a[:, self._cols]
-            out.append(a.astype(np.float64, copy=False))
-        return out[0], out[1]

@@ -94,7 +94,8 @@ u32, u64 = np.uint32, np.uint64
 ADVANCE = Signature("advance", [
     ("k", BUF), ("p", BUF), ("v0g", BUF), ("v1g", BUF), ("tidx", BUF), ("ids", BUF), ("logA", BUF),
     ("pk", BUF), ("toff", BUF), ("nsteps", u32), ("step0", u64), ("seed", u64), ("eps", REAL),
-    ("hk", BUF), ("hp", BUF), ("hlen", u32), ("hevery", u32), ("nvec", u32), ("acc", u32)])
+    ("hk", BUF), ("hp", BUF), ("hcol", BUF), ("hstride", u32), ("hlen", u32), ("hevery", u32), ("nvec", u32),
+    ("acc", u32)])
 #: the arguments PYB_GATHER appends to advance (the fused copy of a resampling)
 GATHER_ARGS = (("src", BUF), ("ko", BUF), ("po", BUF), ("v0o", BUF), ("v1o", BUF), ("tidx2", BUF),
                ("ids2", BUF), ("id_base", u64), ("keyed", u32))

@@ -5,9 +5,8 @@ Memory per walker (double): k, p, v0, v1, logA (8 bytes each), table index
 plus 2 * 8 * history_len for the history ring (once: ``gather`` does not copy
 it), plus on the host at most 4 * history_len bytes of int32 gather maps
 (the lazy history, see ``pybill.engine.history``). With ``history_slots``
-(S sampled slots) there is no ring of N slots: a shadow population of S
-walkers (``pybill.engine.shadow``) records them, about 70 + 2 * 8 *
-history_len bytes per sampled walker.
+(S sampled slots) the ring has S columns: 2 * 8 * history_len bytes per
+sampled walker, plus 4 bytes per walker for the slot -> column map.
 """
 from __future__ import annotations
 
@@ -21,10 +20,8 @@ import numpy as np
 from ..util.deprecation import renamed_kwargs, warn_renamed
 from .engine import Engine
 from .history import LazyHistory as _LazyHistory
-from .history import SlotReader
 from .kargs import COPY_WALKERS, advance_signature
 from .protocol import CAPABILITIES
-from .shadow import Shadow
 from . import walker_inputs as wi
 from .systems import TestMap, pack_tables
 from ..errors import UserError
@@ -116,15 +113,12 @@ class Population:
     that occupied slot i recorded, a ``gather`` leaves the ring as it is and
     keeps no gather maps (the LWD's recorded walkers, pybill.lwd.history).
     history_slots: optional (S,) slots (with history_trace=False): only
-    these slots are recorded (``history`` and ``track`` take only these;
-    the LWD's sample). The big population then runs without history (no
-    ring of N slots, no store in its collision loop) and keeps its size; at
-    every advance a shadow population of the S walkers at these slots
-    (``pybill.engine.shadow``), copied on the device from the big one at
-    the start of the advance, runs the same collisions with the same noise
-    keys and records its ring: bit for bit the points a ring of all slots
-    would hold, for the cost of an S-walker launch, and with no extra
-    host-device synchronisation.
+    these slots are recorded (``history`` takes only these; the LWD's
+    sample), and the population keeps its size. The advance kernel stores
+    each recorded collision through a slot -> column map (-1: not recorded;
+    all walkers: the identity) into a ring of S columns: the points a ring
+    of all slots would hold at these slots, bit for bit, in O(S
+    history_len) memory, with no second launch.
     flights: also sum each walker's flight lengths (billiards; read with
     ``flight_lengths()`` after an advance: the length of that advance's
     flights, at unit speed).
@@ -206,8 +200,6 @@ class Population:
         # next advance does the copy in its first launch (PYB_GATHER), any
         # other read of the walkers runs the gather kernel first
         self._pending = None
-        self._track = None  # SlotReader of track(), or None
-        self._track_r = 0
         if local_size is not None:
             local_size = int_arg("local_size", local_size, lo=1)
         self._next_id = int(ids.max()) + 1
@@ -245,7 +237,7 @@ class Population:
                                  npc=maxp if general and uniform and maxp <= MAX_UNROLLED_PIECES else 0,
                                  multi=int(general and any(t.n_components > 1 for t in self.tables)),
                                  testmap=testmap, uniform=uniform, tangent=int(self.tangent), noise=int(eps > 0),
-                                 history=int(self.history_len > 0 and self.history_slots is None),
+                                 history=int(self.history_len > 0),
                                  flights=int(self.flights), gather=0, holes=holes)
         if self.escape and spread:
             if not (isinstance(spread, (int, float)) and 0 < spread < 1):
@@ -265,10 +257,6 @@ class Population:
         self.step = int_arg("step", step)
         self._spare = None
         self._alloc_and_fill(k, p, v, tix, ids)
-        # the sampled slots' recorder, and what a pending gather puts there:
-        # (parents (S,), ids (S,)) on the host
-        self._shadow = None if self.history_slots is None else Shadow(self, self.history_slots)
-        self._shadow_pending = None
         if history is not None:
             self._load_history(history)
 
@@ -348,19 +336,31 @@ class Population:
         return b
 
     def _new_history(self, npad, rows=None):
-        """Allocate the history ring (history_len rows of npad slots) and fill
-        it with ``rows`` (history_len, npad) host array (default zeros)."""
+        """Allocate the history ring (history_len rows of ``stride`` columns:
+        npad, or the S sampled slots padded) with its slot -> column map
+        (hcol: the identity, or column j for slot history_slots[j] and -1
+        elsewhere), and fill it with ``rows`` (2, history_len, stride) host
+        arrays (default zeros)."""
         import pyopencl as cl
         ctx, dt = self.engine.context, self.engine.dtype
+        mf = cl.mem_flags
         H = self.history_len
         self._hist_npad = npad
-        if not H or self.history_slots is not None:  # (no ring: none, or the shadow's)
-            self._hist = {name: cl.Buffer(ctx, cl.mem_flags.READ_WRITE, dt.itemsize) for name in ("hk", "hp")}
+        if self.history_slots is None:
+            cols, stride = np.arange(npad, dtype=np.int32), npad
+        else:
+            S = self.history_slots.size
+            cols, stride = np.full(npad, -1, np.int32), self._padded(S)
+            cols[self.history_slots] = np.arange(S, dtype=np.int32)
+        self._hist_stride = stride
+        if not H:  # (no ring: placeholders for the kernel's arguments)
+            self._hist = {name: cl.Buffer(ctx, mf.READ_WRITE, dt.itemsize) for name in ("hk", "hp")}
+            self._hist["hcol"] = cl.Buffer(ctx, mf.READ_WRITE, 4)
             return
-        self._hist = {}
+        self._hist = {"hcol": cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=cols)}
         for j, name in enumerate(("hk", "hp")):
-            a = np.zeros(H * npad, dt) if rows is None else np.ascontiguousarray(rows[j], dt).ravel()
-            self._hist[name] = cl.Buffer(ctx, cl.mem_flags.READ_WRITE | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
+            a = np.zeros(H * stride, dt) if rows is None else np.ascontiguousarray(rows[j], dt).ravel()
+            self._hist[name] = cl.Buffer(ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=a)
 
     def _alloc_and_fill(self, k, p, v, tix, ids):
         import pyopencl as cl
@@ -466,14 +466,13 @@ class Population:
                             f"step // history_every={count}) fit")
         dt = self.engine.dtype
         rows = np.arange(count - m, count) % H
-        if self._shadow is not None:  # (only the sampled slots' rows are kept)
-            sl = self.history_slots
-            self._shadow.write_rows(rows, hk[:, sl], hp[:, sl])
-            self._lazy.recorded(rows, self._lazy.gen)
-            return
+        sl = self.history_slots
         for name, a in (("hk", hk), ("hp", hp)):
-            buf = np.zeros((H, self._npad), dt)
-            buf[rows, :n] = a
+            buf = np.zeros((H, self._hist_stride), dt)
+            if sl is None:
+                buf[rows, :n] = a
+            else:  # (only the sampled slots' columns are kept)
+                buf[rows, :sl.size] = a[:, sl]
             cl.enqueue_copy(self.engine.queue, self._hist[name], buf)
         self._lazy.recorded(rows, self._lazy.gen)
 
@@ -505,17 +504,6 @@ class Population:
         if self.local_size:
             gsize = ((nvec + self.local_size - 1) // self.local_size) * self.local_size
         lsize = None if not self.local_size else (self.local_size,)
-        sp, self._shadow_pending = self._shadow_pending, None
-        if self._shadow is not None and (self.step + steps) // self.history_every > self.step // self.history_every:
-            # the sampled walkers as they are now (after a pending gather:
-            # its parents, with its new ids) into the shadow, which runs the
-            # same steps first (the big launch below overwrites in place);
-            # skipped when these steps record no row
-            if self._pending is None:
-                self._shadow.load(b)
-            else:
-                self._shadow.load(self._pending[0], *sp)
-            self._shadow.advance(steps, self.step, chunk)
         done = 0
         while done < steps:
             s = min(chunk, steps - done)
@@ -530,9 +518,6 @@ class Population:
             if c1 > c0:  # rows recorded by this call, at the current generation
                 self._lazy.recorded(np.arange(max(c0, c1 - self.history_len), c1) % self.history_len,
                                     self._lazy.gen)
-        if self._track is not None:  # (enqueued before the read-back below: no extra sync)
-            self._track.enqueue(self)
-            self._track_r = min(steps // self.history_every, self.history_len)
         if not self.tangent:
             q.finish()
             return None
@@ -571,7 +556,8 @@ class Population:
         h = self._hist
         args = {"k": b["k"], "p": b["p"], "v0g": b["v0"], "v1g": b["v1"], "tidx": b["tidx"], "ids": b["ids"],
                 "logA": b["logA"], "pk": self._pk, "toff": self._toff, "seed": self.seed, "eps": self.eps,
-                "hk": h["hk"], "hp": h["hp"], "hlen": max(self.history_len, 1), "hevery": self.history_every,
+                "hk": h["hk"], "hp": h["hp"], "hcol": h["hcol"],
+                "hstride": self._hist_stride, "hlen": max(self.history_len, 1), "hevery": self.history_every,
                 "nvec": nvec}
         if self.flights:
             args["tlen"] = b["tlen"]
@@ -592,7 +578,6 @@ class Population:
             return
         old, src_b, base, keyed = self._pending
         self._pending = None
-        self._shadow_pending = None  # (the shadow then takes the gathered buffers)
         new = self._buf
         self._gather_knl(self.engine.queue, (self._npad,), None, src=src_b, n=self._npad,
                          k=old["k"], p=old["p"], v0=old["v0"], v1=old["v1"], tidx=old["tidx"], ids=old["ids"],
@@ -602,7 +587,7 @@ class Population:
             import pyopencl as cl
             cl.enqueue_copy(self.engine.queue, new["ids"], self._ids_host, is_blocking=False)
 
-    def gather(self, indices, ids=None, check=True, device_indices=None, slot_parents=None, escapes=True):
+    def gather(self, indices, ids=None, check=True, device_indices=None, escapes=True):
         """Replace the population by old[indices], copied on the device.
 
         indices: (N_new,) integers in [0, N). Each new walker keeps its
@@ -618,8 +603,7 @@ class Population:
         ``indices`` (computed there, ``pybill.lwd.device``): no upload;
         it must stay unchanged until the next advance has run. With it,
         ``indices`` may be None (the parents stay on the device; the same
-        size, history by slot): a population recording ``history_slots``
-        then needs ``slot_parents``, the (S,) parents of those slots.
+        size, history by slot).
         escapes (escape=True): each child takes its parent's escape record
         and flight time (a host copy, O(N)); False: every child is alive,
         at flight time 0 (cloning survivors: no copy).
@@ -633,8 +617,6 @@ class Population:
                 raise UserError("gather(None) needs device_indices, at an unpadded size")
             if self.history_len and self.history_trace:
                 raise UserError("gather(None): a genealogical history (history_trace) needs the indices on the host")
-            if self.history_slots is not None and (slot_parents is None or len(slot_parents) != self.history_slots.size):
-                raise UserError("gather(None) of a population recording history_slots needs slot_parents")
             idx = None
         else:
             idx = np.asarray(indices)
@@ -700,10 +682,6 @@ class Population:
         if ids is not None and same:  # (read by the fused launch; in-order queue)
             cl.enqueue_copy(q, new["ids"], ids, is_blocking=False)
         self._pending = (old, src_b, base, ids is not None)
-        if self._shadow is not None:  # the sampled slots' parents and new ids (host, O(S))
-            sl = self.history_slots
-            self._shadow_pending = ((np.asarray(slot_parents) if idx is None else idx[sl]).astype(np.int64),
-                                    ids[sl] if ids is not None else np.uint64(base) + sl.astype(np.uint64))
         if not same:
             self._flush_gather()
         ids = None if ids is None else ids[:nn]
@@ -775,12 +753,6 @@ class Population:
         """The id the next gather gives its first new walker (unkeyed)."""
         return self._next_id
 
-    @property
-    def sampled_history(self):
-        """The recorder of the sampled slots (``history_slots``: a Shadow),
-        or None."""
-        return self._shadow
-
     def flush(self) -> None:
         """Run a pending gather's copy now (else the next advance does it)."""
         self._flush_gather()
@@ -827,12 +799,11 @@ class Population:
             return self._lazy.compose(raw, np.arange(self.history_len), self.n)
 
     def history_ring(self):
-        """(the history ring buffers hk, hp, their row stride): this
-        population's own, or the shadow's (history_slots; column j there is
-        slot history_slots[j])."""
-        if self._shadow is not None:
-            return self._shadow.hist, self._shadow.spad
-        return self._hist, self._hist_npad
+        """(the history ring buffers hk, hp and hcol -- the slot -> column
+        map, -1: not recorded --, their row stride): all slots (identity
+        map, stride padded_n), or the ``history_slots`` (column j: slot
+        history_slots[j])."""
+        return self._hist, self._hist_stride
 
     @contextlib.contextmanager
     def _mapped_history(self):
@@ -876,42 +847,11 @@ class Population:
             e = np.empty((0, ncol))
             return e, e.copy()
         rows = np.arange(count - m, count) % H
-        if self._shadow is not None:  # (the shadow's columns of these slots)
+        if self.history_slots is not None:  # (the ring's columns of these slots)
             cols = np.searchsorted(self.history_slots, cols)
         with self._mapped_history() as raw:
             hk, hp = self._lazy.compose(raw, rows, self.n, cols)
         return hk.astype(np.float64, copy=False), hp.astype(np.float64, copy=False)
-
-    def track(self, slots) -> None:
-        """Read the recorded rows of walkers ``slots`` (S,) at every advance
-        (``tracked()``), with no extra synchronisation (see
-        pybill.engine.history.SlotReader); None stops. Needs history_len >= 1
-        and history_every = 1."""
-        if slots is None:
-            self._track = None
-            return
-        if self.history_every != 1:
-            raise UserError("track() needs history_every = 1")
-        sl = np.asarray(slots)
-        if sl.ndim != 1 or not np.issubdtype(sl.dtype, np.integer) or (sl.size and (sl.min() < 0 or sl.max() >= self.n)):
-            raise UserError(f"slots must be a 1-d integer array in [0, {self.n}), got {sl.dtype} {sl.shape}")
-        if self.history_slots is not None and not np.all(np.isin(sl, self.history_slots)):
-            raise UserError("this population records only its history_slots: track those")
-        self._track = SlotReader(self, sl)
-        self._track_r = 0
-
-    @property
-    def tracking(self) -> bool:
-        """Whether slots are tracked (``track``)."""
-        return self._track is not None
-
-    def tracked(self):
-        """(hk, hp), each (r, S) float64: the rows recorded by the last
-        advance at the tracked slots, oldest first (r = min(steps,
-        history_len); (0, S) before any advance)."""
-        if self._track is None:
-            raise UserError("no slots tracked: call track(slots) first")
-        return self._track.rows(self.step, self._track_r)
 
     def read_ids(self) -> np.ndarray:
         """Current walker ids (N,) uint64, read from the device."""

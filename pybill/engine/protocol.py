@@ -12,14 +12,12 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 __all__ = ["ADVANCE_OUT", "CAPABILITIES", "DEVICE_SURFACE", "GATHER_UNCHECKED", "HISTORY_BY_SLOT", "HISTORY_SLOTS",
-           "RESTART_STEP", "TRACK", "PopulationProtocol", "capabilities_of"]
+           "RESTART_STEP", "PopulationProtocol", "capabilities_of"]
 
 #: advance(n, out=) fills the caller's (N,) float64 array with the log-stretch
 ADVANCE_OUT = "advance_out"
 #: gather(indices, check=False) skips the range check (indices in range by construction)
 GATHER_UNCHECKED = "gather_unchecked"
-#: track(slots) / tracked(): the recorded rows of some slots read with each advance
-TRACK = "track"
 #: history_trace=False: the history kept by slot (a gather leaves it as it is)
 HISTORY_BY_SLOT = "history_by_slot"
 #: history_slots=: only the sampled slots' history is recorded
@@ -31,7 +29,7 @@ RESTART_STEP = "restart_step"
 #: engine Population: pybill.lwd.device runs LWD blocks on it)
 DEVICE_SURFACE = "device_surface"
 
-CAPABILITIES = frozenset({ADVANCE_OUT, GATHER_UNCHECKED, TRACK, HISTORY_BY_SLOT, HISTORY_SLOTS, RESTART_STEP,
+CAPABILITIES = frozenset({ADVANCE_OUT, GATHER_UNCHECKED, HISTORY_BY_SLOT, HISTORY_SLOTS, RESTART_STEP,
                           DEVICE_SURFACE})
 
 

@@ -57,7 +57,7 @@ SIGNATURES = {sig.name: sig for sig in (
     Signature("lwd_blocks", [*((f"{f}{s}", BUF) for s in _BLOCK_SETS for f in ("k", "p", "v0", "v1", "t", "i", "a")),
                              ("pk", BUF), ("toff", BUF), ("xg", BUF), ("srcg", BUF), ("U", BUF), ("alpha", BUF),
                              ("rec", BUF), ("recq", BUF), ("reci", BUF), ("ctr", BUF), ("keyhi", BUF), ("hk", BUF),
-                             ("hp", BUF), ("hlen", _u32), ("hstride", _u32), ("nw", _u32), ("G", _u32),
+                             ("hp", BUF), ("hcol", BUF), ("hlen", _u32), ("hstride", _u32), ("nw", _u32), ("G", _u32),
                              ("nblocks", _u32), ("tau", _u32), ("step0", _u64), ("seed", _u64), ("eps", REAL),
                              ("scale", _f64)]))}
 
@@ -151,7 +151,7 @@ class LWDKernels:
         log-weights are equal). ``self.src`` then holds the parents on the
         device (``Population.gather(..., device_indices=)``). read_parents=False:
         the parents are not read back (indices None: they stay on the
-        device; ``parents_at`` reads some of them)."""
+        device)."""
         import pyopencl as cl
         if self.G != 1:
             raise InternalError("resample_one needs one group")
@@ -192,19 +192,6 @@ class LWDKernels:
         idx = og["idx_h"]
         cl.enqueue_copy(q, idx, og["src"])
         return mx, mn, s1, Q, False, idx
-
-    def parents_at(self, slots) -> np.ndarray:
-        """(S,) int64: the parents of children ``slots`` after the last
-        ``resample_one`` (read from the device: S numbers, not N)."""
-        import pyopencl.array as cla
-        og = self._one_group_buffers()
-        q = self.pop.engine.queue
-        key = og.get("slots_key")
-        sl = np.ascontiguousarray(slots, np.int64)
-        if key is None or key.shape != sl.shape or not np.array_equal(key, sl):
-            og["slots_key"], og["slots_dev"] = sl.copy(), cla.to_device(q, sl)
-            og["src_arr"] = cla.Array(q, (self.pop.n,), np.int64, data=og["src"])
-        return cla.take(og["src_arr"], og["slots_dev"], queue=q).get(queue=q)
 
     def ancestry(self, anc):
         """The ancestors after the last ``resample_one`` on the device, from
@@ -290,7 +277,7 @@ class LWDKernels:
                 (("k", "k"), ("p", "p"), ("v0", "v0"), ("v1", "v1"), ("t", "tidx"), ("i", "ids"))}
         knl(q, (G * L,), (L,), **sets, aa=ab, ab=ab2, **pop.table_buffers, xg=self._x, srcg=src, U=bb["U"],
             alpha=self._g8, rec=bb["rec"], recq=bb["recq"], reci=bb["reci"], ctr=ctr_b, keyhi=key_b, hk=h["hk"],
-            hp=h["hp"], hlen=max(pop.history_len, 1), hstride=hstride, nw=n, G=G, nblocks=B, tau=tau,
+            hp=h["hp"], hcol=h["hcol"], hlen=max(pop.history_len, 1), hstride=hstride, nw=n, G=G, nblocks=B, tau=tau,
             step0=pop.step, seed=pop.seed, eps=pop.eps, scale=self._scale)
         rec = np.empty((B, G, 2))
         recq = np.empty((B, G), np.int64)

@@ -32,10 +32,6 @@ from .steppers import Limits, StepContext, choose_stepper
 DEFAULT_EPS = 1e-3
 #: default number of recorded collisions per walker (the paper's figures)
 DEFAULT_HISTORY = 100
-#: history rows x walkers up to which the engine's ring holds the whole
-#: history (16 bytes each; no per-block reads); above it the ring holds one
-#: block and the recorded walkers are read after each block
-RING_BUDGET = 4_000_000
 #: walkers per table up to which whole blocks run on the device, many per
 #: launch (``steppers.DeviceBlocks``; one work group per table)
 DEVICE_BLOCKS_MAX_WALKERS = 8192
@@ -112,7 +108,7 @@ class LWD(RunSetup):
         self.ancestry = Ancestry(self.groups, self.method)
         self.history_slots = history_slots(self.n_walkers, self.groups.G, self.history_walkers, self.seed,
                                            self.words)
-        self.recorder = Recorder(self.history_len, self.history_slots, self.groups.N, RING_BUDGET)
+        self.recorder = Recorder(self.history_len, self.history_slots)
         self._k0, self._p0 = k0, p0
         self._block = self._nacc = 0
         self._lsum = np.zeros(self.groups.G)  # sum of log mean weights after the warm-up
@@ -129,7 +125,7 @@ class LWD(RunSetup):
         if self._ctx is None:
             self._ctx = StepContext(pop, self.groups, self.alpha, self.tau, self.seed, self.words, self.method,
                                     self.n_walkers, Resampler(self.groups, self.method), self.ancestry,
-                                    self.recorder, self._keyed, self.checkpoint_every, self.timing)
+                                    self._keyed, self.checkpoint_every, self.timing)
         self.stepper = choose_stepper(self._ctx, Limits(DEVICE_BLOCKS_MAX_WALKERS, DEVICE_BLOCKS_WORK,
                                                         DEVICE_RESAMPLING_MIN_WALKERS, DEVICE_RESAMPLING))
         return self.stepper

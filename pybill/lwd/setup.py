@@ -120,13 +120,13 @@ def initial_points(systems, n: int, seed: int, words, k0=None, p0=None):
 def make_population(cls, engine, lwd, recorder, k, p, v=None, ids=None, step=0, history=None):
     """The population of run ``lwd`` (its public parameters) of class
     ``cls`` on ``engine`` (None: a class that needs none), its history
-    ring as ``recorder`` (a ``history.Recorder``) keeps it, recorded by
-    slot; ``history``: rows to start the ring from (resume); ``step``: the
+    recorded by slot, of the slots of ``recorder`` (a ``history.Recorder``)
+    where the class records ``history_slots``; ``history``: rows to start the ring from (resume); ``step``: the
     collision number to start at."""
     caps = capabilities_of(cls)
     if lwd.history_len and HISTORY_BY_SLOT not in caps:
         raise UserError(f"{cls.__name__} has no history_trace: it cannot record the history by slot")
-    kw = dict(v=v, ids=ids, seed=lwd.seed, eps=lwd.eps, history_every=1, history_len=recorder.ring_len(lwd.tau))
+    kw = dict(v=v, ids=ids, seed=lwd.seed, eps=lwd.eps, history_every=1, history_len=lwd.history_len)
     if lwd.batched:
         kw["table_index"] = lwd.groups.gid.astype(np.int32)
     if HISTORY_BY_SLOT in caps:

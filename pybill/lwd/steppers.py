@@ -19,8 +19,8 @@ run's configuration and the capabilities the population declares
 (``pybill.engine.protocol``), never by probing it. A strategy sees only a
 ``StepContext``: the population through its public surface, the groups,
 alpha, tau, the seed and group words, keyed ids, the resampler, the
-ancestry holder (``pybill.lwd.ancestry``), the history recorder
-(``pybill.lwd.history.Recorder``) and the timing. ``step(block, left)``
+ancestry holder (``pybill.lwd.ancestry``) and the timing (the history is
+recorded by the population's advance kernel: ``pybill.lwd.history``). ``step(block, left)``
 runs one or more (at most ``left``) blocks starting after block ``block``
 and returns their records; the driver (``pybill.lwd.LWD``) stores them,
 checkpoints and sums Lambda.
@@ -33,7 +33,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from ..engine.protocol import ADVANCE_OUT, DEVICE_SURFACE, GATHER_UNCHECKED, HISTORY_SLOTS, capabilities_of
+from ..engine.protocol import ADVANCE_OUT, DEVICE_SURFACE, GATHER_UNCHECKED, capabilities_of
 from .keys import GroupUniforms, block_uniforms
 from .resample import Resampled, block_stats, scale_into
 
@@ -76,7 +76,6 @@ class StepContext:
     n_walkers: int
     resampler: object  # resample.Resampler
     ancestry: object  # ancestry.Ancestry
-    recorder: object  # history.Recorder
     keyed: object = None  # keys.KeyedIds of a keyed run, or None
     checkpoint_every: int = 0
     timing: dict = field(default_factory=dict)
@@ -146,28 +145,25 @@ class DeviceBlocks:
 
 
 class _PerBlock:
-    """One block: advance, resample, history, copy (the two block-by-block strategies)."""
+    """One block: advance, resample, copy (the two block-by-block strategies)."""
 
     def __init__(self, ctx: StepContext):
         self.ctx = ctx
         caps = capabilities_of(type(ctx.pop))
         self._gkw = {"check": False} if GATHER_UNCHECKED in caps else {}  # (our indices: in range)
         self._A = np.empty(ctx.groups.N) if ADVANCE_OUT in caps else None  # (log-stretch buffer, reused)
-        ctx.recorder.start(ctx.pop, caps)
 
     def step(self, block: int, left: int) -> list:
-        c, pop = self.ctx, self.ctx.pop
+        c = self.ctx
         t0 = time.perf_counter()
-        self.advance()
+        self.advance()  # (the history recorded by the advance kernel itself)
         t1 = time.perf_counter()
         r = self.resample(block)
         t2 = time.perf_counter()
-        c.recorder.after_block(pop)
-        t3 = time.perf_counter()
         if not r.identity:  # (no copy when nobody was cloned: walkers keep their ids/noise)
             ids = {} if c.keyed is None else {"ids": c.keyed.after_resample(r.indices)}
             self.gather(r, ids)
-        c.add_time(advance=t1 - t0, resample=t2 - t1, history=t3 - t2, gather=time.perf_counter() - t3)
+        c.add_time(advance=t1 - t0, resample=t2 - t1, gather=time.perf_counter() - t2)
         return [BlockRecord(r.log_mean_w, r.ess)]
 
 
@@ -220,11 +216,8 @@ class DeviceResampling(_PerBlock):
         return Resampled(c.resampler.arange if ident else idx, lm, ess, ident)
 
     def gather(self, r, ids):
-        c, pop = self.ctx, self.ctx.pop
-        dev = {"device_indices": self.kern.src}
-        if r.indices is None and pop.history_slots is not None:
-            dev["slot_parents"] = self.kern.parents_at(pop.history_slots)
-        pop.gather(r.indices, **self._gkw, **ids, **dev)
+        c = self.ctx
+        c.pop.gather(r.indices, **self._gkw, **ids, device_indices=self.kern.src)
         c.ancestry.device_step(self.kern)
 
 
@@ -233,19 +226,16 @@ def choose_stepper(ctx: StepContext, limits: Limits):
     capabilities its population declares (module doc): whole blocks on the
     device for an engine population in double precision, systematic
     resampling, one table or keyed tables, <= ``device_blocks_max_walkers``
-    walkers per table, the whole history in the population's ring and one
-    launch per block of the per-block path; else block by block, with the
+    walkers per table and one launch per block of the per-block path; else block by block, with the
     resampling of one unpadded systematic group on the device from
     ``device_resampling_min_walkers`` walkers (``device_resampling``), or on
     the host (its weights on the device from that size)."""
     from ..engine.population import MAX_WORK_PER_LAUNCH
     pop, G, N = ctx.pop, ctx.groups.G, ctx.groups.N
-    caps = capabilities_of(type(pop))
     systematic = ctx.method == "systematic"
     blocks = (systematic and ctx.n_walkers <= limits.device_blocks_max_walkers
-              and (G == 1 or ctx.keyed is not None) and not ctx.recorder.on_host
-              and N * ctx.tau <= MAX_WORK_PER_LAUNCH
-              and not (HISTORY_SLOTS in caps and pop.history_slots is not None) and pop.history_every == 1)
+              and (G == 1 or ctx.keyed is not None) and N * ctx.tau <= MAX_WORK_PER_LAUNCH
+              and pop.history_every == 1)
     kern = ctx.device_kernels() if blocks or N >= limits.device_resampling_min_walkers else None
     if kern is not None and blocks:
         return DeviceBlocks(ctx, kern, limits.device_blocks_work)

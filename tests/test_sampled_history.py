@@ -1,11 +1,11 @@
-"""The sampled history of ``Population(history_slots=...)``: a shadow
-population of the S sampled walkers (pybill.engine.shadow) re-runs each
-advance and records them. Its walkers equal the big population's at the
-sampled slots, and its history equals what a population recording every
-slot records there, bit for bit: on one table, several tables, mixed tables,
-a test map, in float32, without tangents, across gathers (fused into the
-next advance, run at once, with fresh or keyed ids), split launches and a
-resume from a snapshot."""
+"""The sampled history of ``Population(history_slots=...)``: the advance
+kernel stores the S sampled slots through a slot -> column map into a ring
+of S columns. The walkers are those of a population recording every slot,
+and the history equals what that population records at the sampled slots,
+bit for bit: on one table, several tables, mixed tables, a test map, in
+float32, without tangents, across gathers (fused into the next advance, run
+at once, with fresh or keyed ids), split launches and a resume from a
+snapshot."""
 import numpy as np
 import pytest
 
@@ -42,42 +42,36 @@ def _pair(eng, case, n, slots, **kw):
 
 
 def _same_walkers(part, full, slots):
-    """The shadow's walkers = the big population's at the slots; the big
-    population = the one recording every slot (tangent vectors: only where
-    they are evolved)."""
-    sk, sp, sv, stix, sids = part._shadow.to_host()
+    """The population recording the sampled slots = the one recording every
+    slot (tangent vectors: only where they are evolved)."""
     a, b = part.to_host(), full.to_host()
-    pairs = [(sk, a.k[slots]), (sp, a.p[slots]), (stix, a.table_index[slots]), (sids, a.ids[slots])]
-    for x, y in pairs + ([(sv, a.v[slots])] if part.tangent else []):
-        assert np.array_equal(x, y)
     for name in ("k", "p", "ids", "table_index") + (("v",) if part.tangent else ()):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["squash", "squash2", "mixed", "baker"])
-def test_shadow_equals_big_population_and_full_history(eng, case):
+def test_sampled_slots_equal_the_full_history(eng, case):
     n = 203  # (not a multiple of the width: padding slots in both populations)
     slots = np.array([0, 7, 8, 50, 101, 150, n - 1])
     part, full = _pair(eng, case, n, slots)
-    part.track(slots), full.track(slots)
     rng = np.random.default_rng(5)
     for block in range(5):
         part.advance(3), full.advance(3)
-        for x, y in zip(part.tracked(), full.tracked()):
-            assert x.shape == (3, slots.size) and np.array_equal(x, y)
+        for x, y in zip(part.history(slots), full.history(slots)):
+            assert x.shape == (min(3 * block + 3, 4), slots.size) and np.array_equal(x, y)
         idx = np.sort(rng.integers(0, n, n))
         ids = (np.uint64(5 << 32) + np.uint64(block * n) + np.arange(n, dtype=np.uint64)) if block % 2 else None
         part.gather(idx, ids=ids, check=False), full.gather(idx, ids=ids)
-        if block == 3:  # (the gather run now, not fused: the shadow takes the gathered buffers)
+        if block == 3:  # (the gather run now, not fused)
             part.to_host()
         else:
-            assert part._pending is not None and part._shadow_pending is not None
+            assert part._pending is not None
     part.advance(2), full.advance(2)
     _same_walkers(part, full, slots)
     for x, y in zip(part.history(slots), full.history(slots)):
         assert x.shape == (4, slots.size) and np.array_equal(x, y)
-    # a subset, in another order: the shadow's columns of those slots
+    # a subset, in another order: the ring's columns of those slots
     sub = np.array([150, 0, 8])
     for x, y in zip(part.history(sub), full.history(sub)):
         assert np.array_equal(x, y)
@@ -87,21 +81,29 @@ def test_shadow_equals_big_population_and_full_history(eng, case):
 
 
 def test_no_ring_of_all_slots(eng):
-    """The big population builds without history: no N-slot ring."""
+    """The ring has S columns (padded to the width), not N: O(S m) memory;
+    the map sends slot history_slots[j] to column j, every other slot to -1;
+    all slots: the identity."""
+    import pyopencl as cl
     n = 1000
     slots = np.arange(0, n, 97)
     part, full = _pair(eng, "squash", n, slots, history_len=10)
-    assert part._defines["PYB_HISTORY"] == 0 and full._defines["PYB_HISTORY"] == 1
+    assert part._defines["PYB_HISTORY"] == 1 and full._defines["PYB_HISTORY"] == 1
     item = eng.dtype.itemsize
-    assert part._hist["hk"].size == item and full._hist["hk"].size == 10 * full._npad * item
-    assert part._shadow.hist["hk"].size == 10 * part._shadow.spad * item
-    assert part._shadow.S == slots.size
+    S = part.padded_size(slots.size)
+    assert part._hist["hk"].size == 10 * S * item and full._hist["hk"].size == 10 * full._npad * item
+    for pop, want in ((part, np.full(part.padded_n, -1)), (full, np.arange(full.padded_n))):
+        if pop is part:
+            want[slots] = np.arange(slots.size)
+        got = np.empty(pop.padded_n, np.int32)
+        cl.enqueue_copy(eng.queue, got, pop.history_ring()[0]["hcol"])
+        assert np.array_equal(got, want)
 
 
 @pytest.mark.parametrize("every", [1, 3])
 def test_split_launches_and_history_every(eng, monkeypatch, every):
-    """advance split into several launches (MAX_WORK_PER_LAUNCH): the shadow
-    splits the same way; recording every 3rd collision."""
+    """advance split into several launches (MAX_WORK_PER_LAUNCH); recording
+    every 3rd collision."""
     monkeypatch.setattr(population_mod, "MAX_WORK_PER_LAUNCH", 4 * 208)  # (4 steps per launch)
     n = 203
     slots = np.array([3, 4, 5, 199])
@@ -134,8 +136,8 @@ def test_without_tangent_or_noise(eng, kw):
 
 @pytest.mark.slow
 def test_float32(eng):
-    """The float32 build: the shadow equals the float32 population recording
-    every slot (and that one is validated against double elsewhere)."""
+    """The float32 build: the sampled slots equal the float32 population
+    recording every slot (and that one is validated against double elsewhere)."""
     e32 = Engine(precision="single")
     n = 100
     t = squash(0.6, 1.6)
@@ -187,24 +189,21 @@ def test_resume_from_snapshot(eng):
         assert x.shape == (6, slots.size) and np.array_equal(x, y)
 
 
-def test_track_subset_and_errors(eng):
+def test_subset_and_errors(eng):
     n = 80
     slots = np.array([5, 10, 20, 70])
     part, full = _pair(eng, "squash", n, slots)
     sub = np.array([70, 10])
-    part.track(sub), full.track(sub)
     part.advance(6), full.advance(6)
-    for x, y in zip(part.tracked(), full.tracked()):
+    for x, y in zip(part.history(sub), full.history(sub)):
         assert x.shape == (4, 2) and np.array_equal(x, y)
-    with pytest.raises(ValueError, match="history_slots"):
-        part.track(np.array([11]))
     with pytest.raises(ValueError, match="history_slots"):
         part.history(np.array([5, 6]))
 
 
 def test_advances_that_record_nothing(eng):
-    """history_every = 4, advances of 3: some record no row and skip the
-    shadow; the next one that records loads the walkers afresh."""
+    """history_every = 4, advances of 3: some record no row; the rows of
+    the others are the full population's."""
     n = 90
     slots = np.array([0, 44, 89])
     part, full = _pair(eng, "squash", n, slots, history_len=3, history_every=4)
