@@ -13,6 +13,7 @@
  */
 #include "pyb_config.h"
 #include "pyb_walker.h"
+#include "pyb_collision.h"
 #include "pyb_weights.h"
 #include "pyb_resample.h"
 
@@ -305,13 +306,25 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
 #endif
             realv m = RC(1.0);
             bitsv e = (bitsv)0;
+            pyb_walkers w; /* what a collision moves (pyb_collision.h) */
+            w.K = K;
+            w.Pp = Pp;
+            w.V0 = V0;
+            w.V1 = V1;
+            w.m = m;
+            w.e = e;
 #if PYB_NOISE
-            ulongv id = VLOADUL(0, il);
-            uintv r0, r1, r2, r3;
+            w.id = VLOADUL(0, il);
 #endif
             for (uint st = 0; st < tau; st++) {
                 const ulong n = step + st;
-#include "pyb_collision.h"
+#if PYB_TESTMAP == 0
+                pyb_collision(&w, &pc, n, st, seed, eps);
+#else
+                pyb_collision(&w, pk, n, st, seed, eps);
+#endif
+                K = w.K;
+                Pp = w.Pp;
 #if PYB_HISTORY
                 VSTORER(K, 0, kl);
                 VSTORER(Pp, 0, pl);
@@ -326,6 +339,10 @@ __kernel void lwd_blocks(__global real *ka, __global real *pa, __global real *v0
                 }
 #endif
             }
+            V0 = w.V0;
+            V1 = w.V1;
+            m = w.m;
+            e = w.e;
             realv la = RC(0.5) * (TO_REALV(e) * RC(0.69314718055994530942) + log(m));
             VSTORER(K, 0, kl);
             VSTORER(Pp, 0, pl);

@@ -1,8 +1,8 @@
 /* pyb_walker.h -- what a kernel that moves walkers includes: the precision
  * (pyb_real.h), the billiard map (pyb_map.h) or a test map (pyb_testmaps.h,
  * PYB_TESTMAP != 0), the noise (pyb_rng.h, PYB_NOISE) and the log-stretch
- * bits (pyb_bits.h); the collision itself is pyb_collision.h, #included in
- * the kernel's collision loop. */
+ * bits (pyb_bits.h); the collision itself is pyb_collision.h's inline
+ * pyb_collision over a pyb_walkers struct. */
 #ifndef PYB_WALKER_H
 #define PYB_WALKER_H
 #include "pyb_real.h"

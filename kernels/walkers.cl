@@ -22,6 +22,7 @@
  */
 #include "pyb_config.h" /* every build switch set (pybill.engine.config) */
 #include "pyb_walker.h"
+#include "pyb_collision.h" /* pyb_collision: one collision of a work item's walkers */
 #if PYB_HOLES && defined(PYB_SPREAD)
 /* [PYB_HOLES, PYB_SPREAD = s] the copies of a walker that a gather makes
  * (cloning: slot i whose parent is also slot i - 1's) have p moved by
@@ -175,10 +176,9 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #else
     ulongv id = VLOADUL(g, ids);
 #endif
-    uintv r0, r1, r2, r3; /* Philox words of collision pair n >> 1 (pyb_rng.h) */
 #endif
 #if PYB_FLIGHTS
-    realv tl = RC(0.0); /* summed flight lengths (pyb_collision.h adds h.tau) */
+    realv tl = RC(0.0); /* summed flight lengths (pyb_collision adds h.tau) */
 #endif
 #if PYB_HISTORY
     /* the history counters, kept incrementally (no 64-bit division per
@@ -207,12 +207,34 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
     if (act) T = VLOADR(g, esct);
     realv ek = K, ep = Pp;
 #endif
+    pyb_walkers w; /* what a collision moves (pyb_collision.h) */
+    w.K = K;
+    w.Pp = Pp;
+    w.V0 = V0;
+    w.V1 = V1;
+#if PYB_TANGENT
+    w.m = m;
+    w.e = e;
+#endif
+#if PYB_NOISE
+    w.id = id;
+#endif
+#if PYB_FLIGHTS
+    w.tl = tl;
+#endif
     for (uint st = 0; st < nsteps; st++) {
         const ulong n = step0 + st;
 #if PYB_HOLES
         if (!ANY(alive)) break;
 #endif
-#include "pyb_collision.h" /* steps 1-3 below, on K, Pp, V0, V1, m, e */
+        /* steps 1-3 below */
+#if PYB_TESTMAP == 0
+        const pyb_hit h = pyb_collision(&w, &pc, n, st, seed, eps);
+#else
+        pyb_collision(&w, pk, n, st, seed, eps);
+#endif
+        K = w.K;
+        Pp = w.Pp;
 #if PYB_HOLES
         {
             intv inh = (intv)(0);
@@ -265,6 +287,15 @@ __kernel void advance(__global real *k, __global real *p, __global real *v0g, __
 #endif
     }
     if (!act) return;
+    V0 = w.V0;
+    V1 = w.V1;
+#if PYB_TANGENT
+    m = w.m;
+    e = w.e;
+#endif
+#if PYB_FLIGHTS
+    tl = w.tl;
+#endif
 #if PYB_HOLES
     K = alive ? K : ek;
     Pp = alive ? Pp : ep;

@@ -20,7 +20,7 @@ LWD/bare is the median of the pairs' ratios, each pair's shown too.
 Printed as well: both marginal rates (walker-collisions/s, medians), the
 CLI's peak memory, the final file, and from an in-process run of the driver
 its time outside the advance per walker per block (ns: resampling -- its
-kernels included where it runs on the device --, history, bookkeeping), the
+kernels included where it runs on the device --, bookkeeping), the
 host's own CPU time per walker per block (the main thread's: launches,
 Python, numpy, read-backs; not the device's threads) and what that means
 next to a device 100x faster than this one (the fraction of time such a
@@ -74,7 +74,7 @@ def bare_seconds(eng, table, walkers, steps, tau, start=None):
 
 def host_cost(eng, table, walkers, steps, tau, tmp):
     """(ns per walker per block outside the advance, wall: resampling --
-    device kernels included where it runs there --, history, ancestry,
+    device kernels included where it runs there --, ancestry,
     records, the gather call; ns per walker per block of the host's own CPU
     time, the main thread's, advance launches included: what a faster device
     would wait on; seconds of one checkpoint: read back + atomic write +
@@ -93,7 +93,7 @@ def host_cost(eng, table, walkers, steps, tau, tmp):
         next(it)
     cpu = time.thread_time() - c0
     T = dict(lwd.timing)
-    outside = T["history"] + T["resample"] + T["other"] + T["gather"]
+    outside = T["resample"] + T["other"] + T["gather"]
     next(it)
     lwd._snap_cache = None
     t0 = time.perf_counter()

@@ -101,7 +101,7 @@ class LWD(RunSetup):
         self.progress_desc, self.label = progress_desc, label
         self._extra_meta = dict(meta or {})
         self._engine, self._pop_cls = engine, population_cls
-        self.timing = {"advance": 0.0, "history": 0.0, "resample": 0.0, "gather": 0.0, "other": 0.0}
+        self.timing = {"advance": 0.0, "resample": 0.0, "gather": 0.0, "other": 0.0}
         self._fingerprint = table_fingerprint(self.systems)
         self.allow_other_device = bool(allow_other_device)
         self._pop = self._keyed = self._ctx = self.stepper = None  # (population, KeyedIds, StepContext, strategy)
