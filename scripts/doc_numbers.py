@@ -10,7 +10,8 @@ and this script renders every such value from the data files
 ``figures/fig_parameter_space_certified.json``, written by
 ``scripts/fig_parameter_space.py --certify``; ``figures/atlas.json``, written
 by ``pybill scan --adaptive --atlas``; ``figures/detection_limit.json``,
-written by ``scripts/detection_limit.py``):
+written by ``scripts/detection_limit.py``; ``figures/seed_agreement.json``,
+written by ``scripts/seed_agreement.py --areas --json``):
 
     python scripts/doc_numbers.py            # check: list every stale value, exit 1 if any
     python scripts/doc_numbers.py --write    # rewrite the stale values in place
@@ -133,6 +134,28 @@ def detection_values(d: dict) -> dict:
     }
 
 
+def seed_values(runs: list) -> dict:
+    """{name: text} of figures/seed_agreement.json (scripts/seed_agreement.py --areas --json)."""
+    r = runs[0]
+    n = r["tables"]
+    same = round(r["agreement"] * n)
+
+    def item(x):
+        per = ", ".join("–" if p is None else str(p) for p in x["periods"])
+        area = f" area {x['area']:.2g}" if "area" in x else ""
+        return f"({_g(x['b'])}, {_g(x['c'])}) [{per}]{area}"
+    below = [x for x in r["differ"] if x.get("below_limit")]
+    return {
+        "seeds_made_by": f"`{r['made_by']['command']}` (pybill {r['made_by']['pybill']})",
+        "seeds_setting": f"{r['walkers']} × {r['collisions']}",
+        "seeds_agree": f"{same} / {n} = {100 * r['agreement']:.2f} %",
+        "seeds_islands": ", ".join(str(x) for x in r["islands"]),
+        "seeds_differ": "; ".join(item(x) for x in r["differ"]) or "none",
+        "seeds_below": f"{len(below)} of {len(r['differ'])}",
+        "seeds_a99": f"{r['a99']:.2g}" if r.get("a99") is not None else "not calibrated",
+    }
+
+
 def load(root: str = ROOT) -> dict:
     with open(os.path.join(root, "figures", "fig_parameter_space_chat.json")) as f:
         chat = json.load(f)
@@ -143,6 +166,10 @@ def load(root: str = ROOT) -> dict:
     if os.path.exists(path):
         with open(path) as f:
             out.update(atlas_values(json.load(f)))
+    path = os.path.join(root, "figures", "seed_agreement.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            out.update(seed_values(json.load(f)))
     path = os.path.join(root, "figures", "detection_limit.json")
     if os.path.exists(path):
         with open(path) as f:
