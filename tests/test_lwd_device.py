@@ -321,3 +321,23 @@ def test_the_strategy_changes_at_a_resume_and_the_run_does_not(monkeypatch, tmp_
     _same(runs[-1].result(), b)
     _snap_same(runs[-1], ref)
     assert b.ancestors[0] < n  # (walkers were cloned)
+
+
+def test_on_a_gpu_one_table_spreads_over_work_groups_with_the_same_numbers(monkeypatch):
+    """On a GPU, one table of more walkers than one work group should hold
+    goes block by block with the resampling on the device (many work
+    groups) instead of whole blocks in one work group: the same bits as the
+    CPU's choice (whole blocks), ancestry included."""
+    from pybill.lwd import steppers
+    kw = dict(n_walkers=3000, tau=5, seed=4, history_len=10, history_walkers=200, engine=engine(), warmup=1)
+    cpu = LWD(squash(0.6, 1.6), -1.0, **kw)
+    a = cpu.run(12, progress=False)
+    assert cpu.stepper.name == "device-blocks"
+    monkeypatch.setattr(steppers, "on_gpu", lambda pop: True)
+    gpu = LWD(squash(0.6, 1.6), -1.0, **kw)
+    b = gpu.run(12, progress=False)
+    assert gpu.stepper.name == "device-resampling"
+    _same(a, b)
+    small = LWD(squash(0.6, 1.6), -1.0, **dict(kw, n_walkers=500))
+    small.run(2, progress=False)
+    assert small.stepper.name == "device-blocks"  # (one work group is enough)

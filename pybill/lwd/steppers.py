@@ -61,6 +61,20 @@ class Limits:
     device_blocks_work: int
     device_resampling_min_walkers: int
     device_resampling: bool
+    #: on a GPU, one table's walkers above which its blocks go block by block
+    #: over many work groups (device resampling) instead of whole blocks in
+    #: one work group (one compute unit)
+    gpu_one_group_max_walkers: int = 1024
+
+
+def on_gpu(pop) -> bool:
+    """True when the population runs on an OpenCL GPU (its engine's device type)."""
+    dev = getattr(getattr(pop, "engine", None), "device", None)
+    try:
+        import pyopencl as cl
+        return bool(dev is not None and dev.type & cl.device_type.GPU)
+    except (ImportError, AttributeError):
+        return False
 
 
 @dataclass
@@ -229,14 +243,22 @@ def choose_stepper(ctx: StepContext, limits: Limits):
     walkers per table and one launch per block of the per-block path; else block by block, with the
     resampling of one unpadded systematic group on the device from
     ``device_resampling_min_walkers`` walkers (``device_resampling``), or on
-    the host (its weights on the device from that size)."""
+    the host (its weights on the device from that size). On a GPU
+    (:func:`on_gpu`), one table of more than ``gpu_one_group_max_walkers``
+    walkers goes block by block with the resampling on the device, so that
+    its advance spreads over many work groups."""
     from ..engine.population import MAX_WORK_PER_LAUNCH
     pop, G, N = ctx.pop, ctx.groups.G, ctx.groups.N
     systematic = ctx.method == "systematic"
     blocks = (systematic and ctx.n_walkers <= limits.device_blocks_max_walkers
               and (G == 1 or ctx.keyed is not None) and N * ctx.tau <= MAX_WORK_PER_LAUNCH
               and pop.history_every == 1)
-    kern = ctx.device_kernels() if blocks or N >= limits.device_resampling_min_walkers else None
+    # a GPU: one table of many walkers in one work group would use one compute unit of many, so it
+    # goes block by block (the resampling on the device over many work groups): the same numbers
+    gpu_wide = G == 1 and N > limits.gpu_one_group_max_walkers and on_gpu(pop)
+    blocks = blocks and not gpu_wide
+    kern = (ctx.device_kernels() if blocks or gpu_wide or N >= limits.device_resampling_min_walkers
+            else None)
     if kern is not None and blocks:
         return DeviceBlocks(ctx, kern, limits.device_blocks_work)
     if kern is not None and limits.device_resampling and G == 1 and systematic and pop.padded_n == N:
