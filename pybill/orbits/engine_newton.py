@@ -2,11 +2,9 @@
 
 ``engine_newton(engine)`` returns ``refine(tables, tix, k, p, n, max_iter)``
 -> (k, p, converged), each (M,), for M starts (k, p) (M,), start j on ``tables[tix[j]]``
-with period n[j]. Each Newton iteration takes one eps = 0 engine launch per
-distinct period among the active points (all tables together), with two
-walkers per point carrying the tangent vectors S(x_0) e_1, S(x_0) e_2
-(normalised; S = :func:`pybill.dynamics.billiard_map.section_matrix`). The
-engine returns T^n(x_0) and, for each walker, the log-stretch A and the
+with period n[j]. Two walkers per point carry the tangent vectors
+S(x_0) e_1, S(x_0) e_2 (normalised; S = :func:`pybill.dynamics.billiard_map.section_matrix`).
+The engine returns T^n(x_0) and, for each walker, the log-stretch A and the
 unit image v of its tangent vector under M = D_n ... D_1 (the paper's D,
 README.md), so
 
@@ -15,56 +13,123 @@ README.md), so
 
 (:func:`pybill.dynamics.billiard_map.birkhoff_jacobian` chained: the inner
 S factors cancel). The Newton step, damping and stopping rule are those of
-:func:`pybill.orbits.newton.newton`. The engine's map agrees with the
-reference to rounding, so the refined points agree with the reference
-Newton's to ~1e-13 (tested), but not bit for bit.
+:func:`pybill.orbits.newton.newton`.
+
+Launches. One eps = 0 Population per distinct period, made once per call
+with every start of that period (all tables together) and reused by every
+iteration: an iteration writes the current points and tangent vectors into
+its buffers and runs one ``advance(n)`` per period (the points that have
+stopped ride along unread). The section matrices of all points, every
+period and table, come from one vectorised call
+(:class:`pybill.dynamics.stack.TableStack`, the reference's numbers bit for
+bit). A walker's numbers depend only on its own start and period, so they
+are those of a launch per period and iteration with fresh populations. The
+engine's map agrees with the reference to rounding, so the refined points
+agree with the reference Newton's to ~1e-13 (tested), but not bit for bit.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..dynamics.billiard_map import section_matrix
+from ..dynamics.stack import stacks
 from .newton import newton_iterate
 from .periodic import wrap
 
-__all__ = ["engine_newton", "engine_jacobian"]
+__all__ = ["engine_newton", "engine_jacobian", "section_matrices"]
 
 
-def _section(tables, tix, k, p):
+def section_matrices(tables, tix, k, p):
+    """S (M, 2, 2) at points (k, p) (M,) on tables[tix]: the reference
+    section matrices, one vectorised call per stack of tables."""
+    tix = np.asarray(tix, np.int64)
     S = np.empty((k.size, 2, 2))
-    for t in np.unique(tix):
-        sel = tix == t
-        S[sel] = section_matrix(tables[t], k[sel], p[sel])
+    if k.size == 0:
+        return S
+    used = np.unique(tix)
+    groups, rest = stacks([tables[t] for t in used])
+    loc = np.searchsorted(used, tix)
+    for ix, st in groups:
+        sel = np.flatnonzero(np.isin(loc, ix))
+        S[sel] = st.section_matrix(np.searchsorted(ix, loc[sel]), k[sel], p[sel])
+    for i in rest:
+        sel = loc == i
+        S[sel] = section_matrix(tables[used[i]], k[sel], p[sel])
     return S
+
+
+_section = section_matrices
+
+
+def _tangent_starts(tables, tix, k, p):
+    """(v (2M, 2), nrm (M, 2)): the normalised columns of S(x_0)."""
+    S0 = section_matrices(tables, tix, k, p)
+    cols = np.concatenate([S0[:, :, 0][:, None, :], S0[:, :, 1][:, None, :]], axis=1)  # (M, 2 cols, 2)
+    nrm = np.hypot(cols[..., 0], cols[..., 1])  # (M, 2)
+    return (cols / nrm[..., None]).reshape(2 * k.size, 2), nrm
+
+
+def _jacobian(tables, tix, n, nrm, A, Kn, Pn, V):
+    """J (M, 2, 2) from the engine's log-stretches A (M, 2), end points and
+    unit tangent images V (M, 2 columns, 2)."""
+    MS = np.transpose(V * (nrm * np.exp(A))[..., None], (0, 2, 1))  # (M, 2, 2): columns M S e_j
+    Sn = section_matrices(tables, tix, Kn, Pn)
+    return np.linalg.solve(Sn, MS) * np.where(np.asarray(n) % 2 == 0, 1.0, -1.0)[:, None, None]
 
 
 def engine_jacobian(engine, tables, tix, k, p, n: int):
     """(K_n, P_n, J): T^n of the starts (k, p) (M,) on tables[tix] and the
     Jacobians J (M, 2, 2) = d(k_n, p_n)/d(k, p), by one engine launch.
     Raises PrecisionError on a single-precision engine."""
-    from ..engine import Population
     engine.require_double("periodic-orbit Newton (engine Jacobians of T^n)")
     tix = np.asarray(tix, np.int64)
-    M = k.size
-    used = np.unique(tix)
-    sub = [tables[t] for t in used]
-    loc = np.searchsorted(used, tix).astype(np.int32)
     per = np.array([t.perimeter for t in tables])[tix]
     k = np.mod(k, per)
-    S0 = _section(tables, tix, k, p)
-    cols = np.concatenate([S0[:, :, 0][:, None, :], S0[:, :, 1][:, None, :]], axis=1)  # (M, 2 cols, 2)
-    nrm = np.hypot(cols[..., 0], cols[..., 1])  # (M, 2)
-    v = (cols / nrm[..., None]).reshape(2 * M, 2)
-    pop = Population(engine, sub if len(sub) > 1 else sub[0], np.repeat(k, 2), np.repeat(p, 2), v=v,
-                     table_index=np.repeat(loc, 2) if len(sub) > 1 else None, eps=0.0, tangent=True)
-    A = pop.advance(int(n)).reshape(M, 2)
-    st = pop.to_host()
-    Kn, Pn = st.k[0::2], st.p[0::2]
-    V = st.v.reshape(M, 2, 2)  # (point, column j, component)
-    MS = np.transpose(V * (nrm * np.exp(A))[..., None], (0, 2, 1))  # (M, 2, 2): columns M S e_j
-    Sn = _section(tables, tix, Kn, Pn)
-    J = np.linalg.solve(Sn, MS) * (-1.0) ** int(n)
-    return Kn, Pn, J
+    pop = _PeriodPopulation(engine, tables, tix, k, p)
+    v, nrm = _tangent_starts(tables, tix, k, p)
+    A, Kn, Pn, V = pop.run(np.arange(k.size), k, p, v, int(n))
+    return Kn, Pn, _jacobian(tables, tix, np.full(k.size, int(n)), nrm, A, Kn, Pn, V)
+
+
+class _PeriodPopulation:
+    """The 2 m walkers of m points (two tangent vectors each) on one eps = 0
+    Population, rewritten and advanced as often as needed."""
+
+    def __init__(self, engine, tables, tix, k, p):
+        from ..engine import Population
+        used = np.unique(tix)
+        sub = [tables[t] for t in used]
+        loc = np.searchsorted(used, tix).astype(np.int32)
+        self.m = k.size
+        self.pop = Population(engine, sub if len(sub) > 1 else sub[0], np.repeat(k, 2), np.repeat(p, 2),
+                              table_index=np.repeat(loc, 2) if len(sub) > 1 else None, eps=0.0, tangent=True)
+        self.queue = engine.queue
+        npad = self.pop.padded_n
+        self.host = {name: np.empty(npad) for name in ("k", "p", "v0", "v1")}
+        st = self.pop.to_host()
+        for name, a in (("k", st.k), ("p", st.p), ("v0", st.v[:, 0]), ("v1", st.v[:, 1])):
+            self.host[name][: a.size] = a
+        self._out = {name: np.empty(npad) for name in ("k", "p", "v0", "v1")}
+
+    def run(self, slots, k, p, v, n: int):
+        """Points ``slots`` (s,) start at (k, p) (s,) with tangent vectors v
+        (2 s, 2); every walker advances n collisions. Returns (A (s, 2),
+        K_n (s,), P_n (s,), V (s, 2 columns, 2)) of those points."""
+        import pyopencl as cl
+        h, q = self.host, self.queue
+        w = np.stack([2 * slots, 2 * slots + 1], axis=1).ravel()
+        h["k"][w], h["p"][w] = np.repeat(k, 2), np.repeat(p, 2)
+        h["v0"][w], h["v1"][w] = v[:, 0], v[:, 1]
+        buf = self.pop.buffers
+        for name in ("k", "p", "v0", "v1"):
+            cl.enqueue_copy(q, buf[name], h[name], is_blocking=False)
+        A = self.pop.advance(int(n)).reshape(self.m, 2)[slots]
+        o = self._out
+        for name in ("k", "p", "v0", "v1"):
+            cl.enqueue_copy(q, o[name], buf[name], is_blocking=False)
+        q.finish()
+        V = np.stack([o["v0"][w], o["v1"][w]], axis=1).reshape(slots.size, 2, 2)  # (point, column j, component)
+        return A, o["k"][2 * slots], o["p"][2 * slots], V
 
 
 def engine_newton(engine):
@@ -77,18 +142,28 @@ def engine_newton(engine):
         tix = np.asarray(tix, np.int64)
         n = np.asarray(n, np.int64)
         per = np.array([t.perimeter for t in tables])[tix]
+        pops, rank = {}, np.zeros(n.size, np.int64)
+        for q in np.unique(n):
+            s = np.flatnonzero(n == q)
+            rank[s] = np.arange(s.size)
 
         def residual(idx, kk, pp):
             F = np.empty((idx.size, 2))
-            A = np.empty((idx.size, 2, 2))
-            for q in np.unique(n[idx]):
-                s = np.flatnonzero(n[idx] == q)
-                j = idx[s]
-                Kn, Pn, J = engine_jacobian(engine, tables, tix[j], kk[s], pp[s], int(q))
-                F[s, 0] = wrap(Kn - kk[s], per[j])
-                F[s, 1] = Pn - pp[s]
-                A[s] = J - np.eye(2)
-            return F, A
+            nq = n[idx]
+            kk = np.mod(kk, per[idx])
+            v, nrm = _tangent_starts(tables, tix[idx], kk, pp)
+            v = v.reshape(idx.size, 2, 2)
+            A = np.empty((idx.size, 2)); Kn = np.empty(idx.size); Pn = np.empty(idx.size)
+            V = np.empty((idx.size, 2, 2))
+            for q in np.unique(nq):
+                s = np.flatnonzero(nq == q)
+                if q not in pops:  # (first call: every start of period q is active)
+                    allq = np.flatnonzero(n == q)
+                    pops[q] = _PeriodPopulation(engine, tables, tix[allq], np.mod(k[allq], per[allq]), p[allq])
+                A[s], Kn[s], Pn[s], V[s] = pops[q].run(rank[idx[s]], kk[s], pp[s], v[s].reshape(-1, 2), int(q))
+            F[:, 0] = wrap(Kn - kk, per[idx])
+            F[:, 1] = Pn - pp
+            return F, _jacobian(tables, tix[idx], nq, nrm, A, Kn, Pn, V) - np.eye(2)
 
         r = newton_iterate(residual, k, p, per, tol, max_iter)
         return r.k, r.p, r.converged
