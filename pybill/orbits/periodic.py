@@ -231,6 +231,74 @@ def make_orbit(table: Table, k0: float, p0: float, period: int, near=None) -> Pe
     )
 
 
+def _stack_orbit_data(stack, tix, k, p, n):
+    """orbit_data of points (k, p) (M,) on the tables ``tix`` of a TableStack,
+    point j followed for its own period n[j]: (K, P, idx (max n + 1, M), tau
+    (max n, M), M (M, 2, 2) = D_{n_j} ... D_1), the one-table numbers bit for bit."""
+    nmax = int(n.max())
+    K = np.empty((nmax + 1, k.size)); Pp = np.empty((nmax + 1, k.size))
+    I = np.empty((nmax + 1, k.size), dtype=np.int64); TAU = np.empty((nmax, k.size))
+    K[0], Pp[0] = np.mod(k, stack.perimeter[tix]), p
+    I[0] = stack.local(tix, K[0])[0]
+    M = np.tile(np.eye(2), (k.size, 1, 1))
+    for i in range(nmax):
+        st = stack.billiard_map(tix, K[i], Pp[i])
+        Mi = tangent_matrix(st.tau, stack.kappa[tix, st.idx], st.p) @ M
+        M = np.where((i < n)[:, None, None], Mi, M)
+        K[i + 1], Pp[i + 1], I[i + 1], TAU[i] = st.k, st.p, st.idx, st.tau
+    return K, Pp, I, TAU, M
+
+
+def make_orbits(tables, tix, k, p, periods) -> list:
+    """[make_orbit(tables[tix[j]], k[j], p[j], periods[j]) for every j], the
+    same orbits bit for bit, with the orbits of all tables iterated together
+    (:class:`pybill.dynamics.stack.TableStack`; two vectorised passes: the
+    orbits, then the monodromies at the rotated first points)."""
+    from ..dynamics.stack import stacks
+    tix = np.asarray(tix, np.int64)
+    k = np.asarray(k, float); p = np.asarray(p, float)
+    n = np.asarray(periods, np.int64)
+    out = [None] * k.size
+    if k.size == 0:
+        return out
+    if np.any(n < 1):
+        raise ValueError(f"periods must be >= 1, got {n.min()}")
+    used = np.unique(tix)
+    groups, rest = stacks([tables[t] for t in used])
+    loc = np.searchsorted(used, tix)
+    for i in rest:
+        for j in np.flatnonzero(loc == i):
+            out[j] = make_orbit(tables[tix[j]], float(k[j]), float(p[j]), int(n[j]))
+    for ix, st in groups:
+        sel = np.flatnonzero(np.isin(loc, ix))
+        sx = np.searchsorted(ix, loc[sel])
+        K, Pp, I, TAU, M = _stack_orbit_data(st, sx, k[sel], p[sel], n[sel])
+        rots, pts_l, tau_l, code_l, res_l = [], [], [], [], []
+        for c, j in enumerate(sel):
+            q, table = int(n[j]), tables[tix[j]]
+            res_l.append(max(abs(float(table.kdiff(K[q, c], K[0, c]))), abs(float(Pp[q, c] - Pp[0, c]))))
+            code = "".join(st.labels[sx[c]][I[:q, c]])
+            r = canonical_rotation(code)
+            pts = np.roll(np.stack([K[:q, c], Pp[:q, c]], axis=1), -r, axis=0)
+            rots.append(r); pts_l.append(pts); tau_l.append(np.roll(TAU[:q, c], -r)); code_l.append(code[r:] + code[:r])
+        rot = np.flatnonzero(np.array(rots) != 0)
+        if rot.size:  # monodromy based at the new first point (same trace)
+            M2 = _stack_orbit_data(st, sx[rot], np.array([pts_l[c][0, 0] for c in rot]),
+                                   np.array([pts_l[c][0, 1] for c in rot]), n[sel][rot])[4]
+            M = M.copy()
+            M[rot] = M2
+        for c, j in enumerate(sel):
+            q, table, Mj = int(n[j]), tables[tix[j]], M[c]
+            s = float(np.trace(Mj))
+            ev = np.linalg.eigvals(Mj)
+            out[j] = PeriodicOrbit(
+                period=q, points=pts_l[c], code=code_l[c], trace=s, birkhoff_trace=(-1) ** q * s,
+                kind=classify(s), joint_distance=float(joint_distance(table, pts_l[c][:, 0]).min()),
+                lyapunov=float(np.log(max(np.max(np.abs(ev)), 1.0)) / q), residual=res_l[c], tau=tau_l[c],
+                monodromy=Mj, params=dict(table.params))
+    return out
+
+
 def orbit_distance(table: Table, a: PeriodicOrbit, b: PeriodicOrbit) -> float:
     """Distance between two orbits as point sets: max over a's points of the
     distance to the nearest point of b (k wrapped; inf for different periods)."""

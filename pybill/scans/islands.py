@@ -66,6 +66,7 @@ from ..dynamics.orbit import iterate
 from ..geometry.squash import c0 as c0_of
 from .cluster import cluster_walkers
 from ..orbits.newton_multi import newton_multi
+from ..dynamics.stack import stacks
 from .regularity import DIGITS_REGULAR, birkhoff_digits
 from ..errors import UserError
 
@@ -125,15 +126,33 @@ class _Orbit:
 def reference_orbits(tables, tix, k, p, n):
     """Orbit provider with the numpy reference map: noiseless orbits of n
     collisions from (k, p) (M,), walker j on tables[tix[j]]. Returns (K, P),
-    each (n + 1, M), row 0 the start."""
+    each (n + 1, M), row 0 the start. The tables are iterated together
+    (:class:`pybill.dynamics.stack.TableStack`: :func:`iterate`'s numbers bit
+    for bit)."""
     tix = np.asarray(tix, np.int64)
     k = np.asarray(k, float); p = np.asarray(p, float)
     K = np.empty((n + 1, k.size)); Pp = np.empty((n + 1, k.size))
-    for t in np.unique(tix):
-        sel = np.flatnonzero(tix == t)
-        orb = iterate(tables[t], k[sel], p[sel], n)
-        K[:, sel], Pp[:, sel] = orb.k, orb.p
+    for sel, tt, st in _by_stack(tables, tix):
+        if st is None:
+            orb = iterate(tables[tt], k[sel], p[sel], n)
+            K[:, sel], Pp[:, sel] = orb.k, orb.p
+        else:
+            K[:, sel], Pp[:, sel] = st.orbits(tt, k[sel], p[sel], n)
     return K, Pp
+
+
+def _by_stack(tables, tix):
+    """Yield (sel, tt, stack): the points sel of the tables tix that share a
+    TableStack (tt their tables in it), or (sel, t, None) for the points of a
+    table that does not stack."""
+    used = np.unique(tix)
+    groups, rest = stacks([tables[t] for t in used])
+    loc = np.searchsorted(used, tix)
+    for ix, st in groups:
+        sel = np.flatnonzero(np.isin(loc, ix))
+        yield sel, np.searchsorted(ix, loc[sel]), st
+    for i in rest:
+        yield np.flatnonzero(loc == i), int(used[i]), None
 
 
 def _minimal_periods(tables, tix, k, p, n, orbits, tol=1e-9):
@@ -153,15 +172,45 @@ def _minimal_periods(tables, tix, k, p, n, orbits, tol=1e-9):
 
 
 def reference_newton(tables, tix, k, p, n, max_iter: int = 30):
-    """Batch refiner with the numpy reference: :func:`newton_multi` per table
-    (all periods of a table in one vectorised call). Returns (k, p, converged)."""
+    """Batch refiner with the numpy reference: :func:`newton_multi`'s
+    arithmetic, the tables of a TableStack refined together (bit for bit
+    :func:`newton_multi` per table, hence :func:`pybill.orbits.newton.newton`).
+    Returns (k, p, converged)."""
+    tix = np.asarray(tix, np.int64)
     k = np.asarray(k, float).copy(); p = np.asarray(p, float).copy()
+    n = np.asarray(n, np.int64)
     conv = np.zeros(k.size, bool)
-    for t in np.unique(tix):
-        sel = np.flatnonzero(tix == t)
-        r = newton_multi(tables[t], k[sel], p[sel], n[sel], max_iter=max_iter)
+    for sel, tt, st in _by_stack(tables, tix):
+        if st is None:
+            r = newton_multi(tables[tt], k[sel], p[sel], n[sel], max_iter=max_iter)
+        else:
+            r = _stack_newton(st, tt, k[sel], p[sel], n[sel], max_iter)
         k[sel], p[sel], conv[sel] = r.k, r.p, r.converged
     return k, p, conv
+
+
+def _stack_newton(st, tt, k, p, n, max_iter, tol=1e-13):
+    """newton_multi on the tables tt of TableStack st (one component each)."""
+    from ..orbits.newton import newton_iterate
+    per = st.perimeter[tt]
+
+    def residual(idx, kk, pp):
+        t, nn = tt[idx], n[idx]
+        K0 = np.mod(kk, per[idx])
+        Kc, Pc = K0.copy(), pp.copy()
+        Kn, Pn = np.empty(idx.size), np.empty(idx.size)
+        J = np.tile(np.eye(2), (idx.size, 1, 1))
+        for i in range(int(nn.max())):
+            live = i < nn
+            s1 = st.billiard_map(t, Kc, Pc)
+            J = np.where(live[:, None, None], st.birkhoff_jacobian(t, Kc, Pc, s1) @ J, J)
+            Kc, Pc = s1.k, s1.p
+            end = nn == i + 1
+            Kn[end], Pn[end] = Kc[end], Pc[end]
+        F = np.stack([st.kdiff(t, Kn, K0), Pn - pp], axis=1)
+        return F, J - np.eye(2)
+
+    return newton_iterate(residual, k, p, per, tol, max_iter)
 
 
 def diametrical_fraction(table, k, p, p_tol=0.05):
@@ -175,6 +224,29 @@ def diametrical_fraction(table, k, p, p_tol=0.05):
     st = billiard_map(table, k, p)
     on = (idx == ib) & (np.abs(p) < p_tol) & (st.idx == ib)
     return float(np.mean(on))
+
+
+def _diametrical_fractions(tables, walkers, p_tol=0.05):
+    """diametrical_fraction of every table of a batch (walkers: G (k, p)
+    pairs), the walkers of stackable tables mapped in one vectorised call."""
+    out = np.zeros(len(tables))
+    tix = np.concatenate([np.full(np.asarray(w[0]).size, g, np.int64) for g, w in enumerate(walkers)]) \
+        if walkers else np.zeros(0, np.int64)
+    k = np.concatenate([np.asarray(w[0], float) for w in walkers]) if walkers else np.zeros(0)
+    p = np.concatenate([np.asarray(w[1], float) for w in walkers]) if walkers else np.zeros(0)
+    for sel, tt, st in _by_stack(tables, tix):
+        if st is None:
+            out[tt] = diametrical_fraction(tables[tt], k[sel], p[sel])
+            continue
+        g = tix[sel]
+        ib = np.array([t.labels.index("b") if "b" in t.labels else -1 for t in st.tables])[tt]
+        idx, _ = st.local(tt, k[sel])
+        step = st.billiard_map(tt, k[sel], p[sel])
+        on = (idx == ib) & (np.abs(p[sel]) < p_tol) & (step.idx == ib) & (ib >= 0)
+        for gg in np.unique(g):
+            m = g == gg
+            out[gg] = float(np.mean(on[m])) if "b" in tables[gg].labels else 0.0
+    return out
 
 
 def _area_starts(orbit, settings):
@@ -278,9 +350,31 @@ def _newton_batch(tables, preps, plans, s, orbits, refine):
     return out
 
 
-def _assemble(table, plan, res, dn_list):
-    """Candidates and orbits of one table from its Newton results."""
-    from ..orbits.periodic import make_orbit, orbit_distance
+def _build_orbits(tables, plans, newton_res):
+    """The orbit through every accepted Newton result of every table of the
+    batch, built in one :func:`pybill.orbits.periodic.make_orbits` call
+    (make_orbit's orbits bit for bit): per table a dict (cluster, period,
+    start) -> PeriodicOrbit."""
+    from ..orbits.periodic import make_orbits
+    keys, tix, ks, ps, qs = [], [], [], [], []
+    for g, plan in enumerate(plans):
+        for ci, n, _ in plan:
+            rk, rp, ok, q, _ = newton_res[g][(ci, n)]
+            for j in np.flatnonzero(ok):
+                keys.append((g, ci, n, int(j))); tix.append(g)
+                ks.append(rk[j]); ps.append(rp[j]); qs.append(q[j])
+    orbs = make_orbits(tables, np.array(tix, np.int64), np.array(ks, float), np.array(ps, float),
+                       np.array(qs, np.int64))
+    out = [dict() for _ in tables]
+    for (g, ci, n, j), o in zip(keys, orbs):
+        out[g][(ci, n, j)] = o
+    return out
+
+
+def _assemble(table, plan, res, dn_list, built):
+    """Candidates and orbits of one table from its Newton results and the
+    orbits built from them (``built``: (cluster, period, start) -> orbit)."""
+    from ..orbits.periodic import orbit_distance
 
     ev_c, ev_o, found = [], [], []
     for ci, n, st in plan:
@@ -295,7 +389,7 @@ def _assemble(table, plan, res, dn_list):
             if hit:
                 cand["orbit"] = hit[0]
                 continue
-            orb = make_orbit(table, float(rk[j]), float(rp[j]), int(q[j]))
+            orb = built[(ci, n, int(j))]
             same = [i for i, (o, _) in enumerate(found) if orbit_distance(table, orb, o) < 1e-7]
             if same:
                 cand["orbit"] = same[0]
@@ -351,12 +445,16 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     tn = time.perf_counter()
     newton_res = _newton_batch(tables, preps, plans, s, orbits, refine)
     t_orb += time.perf_counter() - tn
+    tb = time.perf_counter()
+    built = _build_orbits(tables, plans, newton_res)
+    diam = _diametrical_fractions(tables, [(P["k"], P["p"]) for P in preps])
+    t_orb += time.perf_counter() - tb
     out, area_jobs = [], []
     for g, (table, P) in enumerate(zip(tables, preps)):
         tg = time.perf_counter()
         o, nc, nd = slots[g]
         d_sl = slice(o + nc, o + nc + nd)
-        ev_c, ev_o, found = _assemble(table, plans[g], newton_res[g], dns[g])
+        ev_c, ev_o, found = _assemble(table, plans[g], newton_res[g], dns[g], built[g])
         dig = birkhoff_digits(table, None, None, s.digit_N, orbit=_Orbit(K1[:, d_sl], P1[:, d_sl])) if nd \
             else np.zeros(0)
         ev = dict(lwd=dict(lwd_infos[g] or {}),
@@ -370,7 +468,7 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
         cc0 = c0_of(b) if b is not None and 0 <= b <= 1 else math.nan
         ev["c0"] = cc0
         ev["c_above_c0"] = bool(c is not None and c > cc0)
-        ev["diametrical_fraction"] = diametrical_fraction(table, P["k"], P["p"])
+        ev["diametrical_fraction"] = float(diam[g])
         res = dict(b=b, c=c, island=False, period=None, code=None, trace=None, location=None)
         elliptic = [(o_, ci) for o_, ci in found if o_.kind == "elliptic"]
         if elliptic:
