@@ -48,3 +48,49 @@ def test_stacks_groups_by_pieces_and_refuses_mixed():
     assert rest == [1]
     with pytest.raises(ValueError):
         TableStack([tabs[0], tabs[1]])
+
+
+def _refined(tabs, per_table=25, seed=3):
+    from pybill.orbits.newton_multi import newton_multi
+    rng = np.random.default_rng(seed)
+    tix, ks, ps, ns = [], [], [], []
+    for t, tab in enumerate(tabs):
+        n = rng.integers(1, 9, per_table)
+        r = newton_multi(tab, rng.uniform(0, tab.perimeter, per_table), rng.uniform(-0.9, 0.9, per_table), n,
+                         max_iter=30)
+        tix.append(np.full(r.converged.sum(), t)); ks.append(r.k[r.converged]); ps.append(r.p[r.converged])
+        ns.append(n[r.converged])
+    return [np.concatenate(a) for a in (tix, ks, ps, ns)]
+
+
+def test_make_orbits_is_make_orbit_bit_for_bit():
+    from pybill.orbits.periodic import make_orbit, make_orbits
+    tabs = [squash(0.1, 4.0), squash(0.5, 6.5), squash(0.9, 13.0)]
+    tix, k, p, n = _refined(tabs)
+    assert k.size > 20 and np.unique(n).size > 3
+    got = make_orbits(tabs, tix, k, p, n)
+    for o, t, a, b, q in zip(got, tix, k, p, n):
+        r = make_orbit(tabs[t], float(a), float(b), int(q))
+        assert (o.period, o.code, o.kind) == (r.period, r.code, r.kind)
+        assert (o.trace, o.residual, o.joint_distance, o.lyapunov) == (r.trace, r.residual, r.joint_distance, r.lyapunov)
+        np.testing.assert_array_equal(o.points, r.points)
+        np.testing.assert_array_equal(o.monodromy, r.monodromy)
+
+
+def test_reference_newton_of_a_batch_is_newton_multi_per_table():
+    from pybill.orbits.newton_multi import newton_multi
+    from pybill.scans.islands import reference_newton
+    tabs = [squash(0.1, 4.0), squash(0.6, 1.6)]
+    rng = np.random.default_rng(5)
+    tix = np.repeat([0, 1], 30)
+    k = rng.random(60) * np.array([t.perimeter for t in tabs])[tix]
+    p = rng.uniform(-0.9, 0.9, 60)
+    n = rng.integers(1, 7, 60)
+    rk, rp, conv = reference_newton(tabs, tix, k, p, n, max_iter=12)
+    assert conv.sum() > 10
+    for t, tab in enumerate(tabs):
+        sel = tix == t
+        r = newton_multi(tab, k[sel], p[sel], n[sel], max_iter=12)
+        np.testing.assert_array_equal(rk[sel], r.k)
+        np.testing.assert_array_equal(rp[sel], r.p)
+        np.testing.assert_array_equal(conv[sel], r.converged)
