@@ -270,3 +270,30 @@ def test_switching_the_resampling_between_blocks_keeps_the_run(monkeypatch):
     host = LWD(squash(0.6, 1.6), -1.0, **kw)
     host.run(12, progress=False)
     assert np.array_equal(mixed.snapshot()["ancestor"], host.snapshot()["ancestor"])
+
+
+def test_whole_blocks_do_not_depend_on_the_work_group(monkeypatch):
+    """The CPU work group of lwd_blocks (CPU_LOCAL work items, each running
+    several chunks of walkers) and one work item per chunk give the same
+    run bit for bit (a keyed batch, 1000 walkers: 125 chunks)."""
+    import pybill.lwd.device as device
+    from pybill.lwd.keys import table_key
+    pairs = [(0.6, 1.6), (0.1, 6.0)]
+    kw = dict(engine=engine(), n_walkers=1000, tau=10, seed=1, history_len=0,
+              group_keys=[table_key(b, c, 1) for b, c in pairs])
+    tabs = [squash(b, c) for b, c in pairs]
+    seen = []
+    real = device.LWDKernels.blocks
+
+    def spy(self, *a, **k):
+        seen.append(device.CPU_LOCAL)
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(device.LWDKernels, "blocks", spy)
+    runs = []
+    for cap in (4, device.MAX_LOCAL):
+        monkeypatch.setattr(device, "CPU_LOCAL", cap)
+        runs.append(LWD(tabs, -1.0, **kw).run(8, progress=False))
+    assert seen and set(seen) == {4, device.MAX_LOCAL}
+    _same(*runs)
+    assert runs[0].ancestors[0] < 1000  # (walkers were cloned)

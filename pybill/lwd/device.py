@@ -39,6 +39,12 @@ __all__ = ["SIGNATURES", "WCHUNK", "LWDKernels"]
 
 #: the largest work group of lwd_blocks (PYB_LWD_MAXL of kernels/lwd.cl)
 MAX_LOCAL = 256
+#: the work group of lwd_blocks on a CPU device: each work item then runs
+#: several chunks of walkers in turn. On PoCL (2-core Zen 5) 16 work items
+#: take about 13 % less CPU time than one per chunk (125 for 1000 walkers),
+#: with the same numbers (the resampling's sums are integers: exact in any
+#: order); BENCHMARKS.md, "The paper-size parameter scan"
+CPU_LOCAL = 16
 #: walkers per work item of lwd_weights, lwd_extremes, lwd_parents
 #: (PYB_CH of kernels/lwd.cl)
 WCHUNK = 64
@@ -285,7 +291,7 @@ class LWDKernels:
         h, hstride = pop.history_ring()
         nch = (n + eng.width - 1) // eng.width
         knl = self._knl["lwd_blocks"]
-        L = max(1, min(nch, knl.work_group_size(eng.device), MAX_LOCAL))
+        L = max(1, min(nch, knl.work_group_size(eng.device), MAX_LOCAL, CPU_LOCAL if eng.is_cpu else MAX_LOCAL))
         sets = {f"{f}{x}": buf[name] for x, buf in (("a", a), ("b", s)) for f, name in
                 (("k", "k"), ("p", "p"), ("v0", "v0"), ("v1", "v1"), ("t", "tidx"), ("i", "ids"))}
         knl(q, (G * L,), (L,), **sets, aa=ab, ab=ab2, **pop.table_buffers, xg=self._x, srcg=src, U=bb["U"],
