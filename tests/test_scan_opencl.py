@@ -59,6 +59,36 @@ def test_opencl_table_alone_equals_in_batch(batched, tmp_path):
     assert (0.1, 13.0) in got and _key(got[(0.1, 13.0)]) == _key(v[(0.1, 13.0)])
 
 
+@pytest.mark.slow
+def test_pipelined_scan_runs_the_analysis_launches_between_the_lwds(batched, tmp_path, monkeypatch):
+    """The pipelined scan (one device) gives the rows of the sequential one,
+    and the launch-heavy part of batch i's analysis is over before the LWD of
+    batch i + 1 starts (its short launches never queue behind the LWD's)."""
+    import pybill.scans.runner as runner
+    v, _ = batched
+    events = []
+    real_lwd, real_an = runner.lwd_stage, runner.analysis_stage
+
+    def lwd(pairs, *a, **k):
+        events.append(("lwd", pairs[0]))
+        return real_lwd(pairs, *a, **k)
+
+    def an(staged, *a, **k):
+        done = a[4] if len(a) > 4 else k.get("launches_done")
+        a = a[:4] + (lambda: (events.append(("launched", staged[0][0])), done()),)
+        return real_an(staged, *a, **k)
+
+    monkeypatch.setattr(runner, "lwd_stage", lwd)
+    monkeypatch.setattr(runner, "analysis_stage", an)
+    rows, _ = scan(PAIRS, tmp_path / "p.sqlite", seed=1, detect=DETECT, batch=1, backend="opencl", progress=False,
+                   pipeline=True)
+    firsts = sorted(PAIRS)
+    assert events == [("lwd", firsts[0])] + [e for i in range(1, 3) for e in
+                                             (("launched", firsts[i - 1]), ("lwd", firsts[i]))] + \
+        [("launched", firsts[2])]
+    assert sorted(_key(r) for r in rows) == sorted(_key(r) for r in v.values())
+
+
 def test_newton_multi_equals_newton():
     t = squash(0.1, 4.0)
     rng = np.random.default_rng(3)

@@ -41,16 +41,23 @@ Batches (:func:`analyse_batch`): the noiseless orbits of steps 3, 4 and 6
 (near-returns, area orbits, digit orbits) of many tables are computed by an
 *orbit provider* ``orbits(tables, tix, k, p, n) -> (K, P)``, each (n + 1, M)
 (start point first) -- the numpy reference map by default
-(:func:`reference_orbits`), or one eps = 0 engine launch per batch
-(:func:`pybill.orbits.engine_orbits.engine_orbits`): two launches per batch
-(near-returns + digits; area orbits of the island tables). The analysis of
-the orbits is vectorised numpy. Newton runs on every candidate of the batch
-at once through a *refiner* ``refine(tables, tix, k, p, n, max_iter) ->
-(k, p, converged)``: :func:`reference_newton` (numpy, one multi-period call
-per table, bit-identical to :func:`pybill.orbits.newton.newton`) or
+(:func:`reference_orbits`, the tables of a batch iterated together by
+:class:`pybill.dynamics.stack.TableStack`), or one eps = 0 engine launch per
+batch (:func:`pybill.orbits.engine_orbits.engine_orbits`): two launches per
+batch (near-returns + digits; area orbits of the island tables). The
+analysis of the orbits is vectorised numpy. Newton runs on every candidate
+of the batch at once through a *refiner* ``refine(tables, tix, k, p, n,
+max_iter) -> (k, p, converged)``: :func:`reference_newton` (numpy, all
+tables and periods of a batch in one vectorised pass, bit-identical to
+:func:`pybill.orbits.newton.newton`) or
 :func:`pybill.orbits.engine_newton.engine_newton` (eps = 0 launches with
-tangent vectors, all tables together). The minimal periods come from the
-orbit provider; ``make_orbit`` (reference map) builds each distinct orbit.
+tangent vectors, all tables together: one reused Population per period).
+The minimal periods come from the orbit provider; the orbits through all
+accepted Newton results of the batch are built in one vectorised call
+(:func:`pybill.orbits.periodic.make_orbits`, the reference map: the
+``make_orbit`` orbits, traces and codes bit for bit), and the diametrical
+fractions of all tables in one map call. Only the bookkeeping (clusters,
+deduplication of the orbits, the verdict sentence) loops over the tables.
 """
 from __future__ import annotations
 
@@ -402,16 +409,19 @@ def _assemble(table, plan, res, dn_list, built):
 
 
 def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), lwd_infos=None, orbits=None,
-                  refine=None):
+                  refine=None, launches_done=None):
     """Verdicts for several tables from their final LWD walkers.
 
     tables: list of G Tables; walkers: list of G (k, p) pairs ((N_g,) each);
     lwd_infos: optional list of G dicts of LWD diagnostics; orbits: orbit
     provider (module doc; default the numpy reference map); refine: batch
     Newton ``refine(tables, tix, k, p, n, max_iter) -> (k, p, converged)``
-    (default :func:`reference_newton`). Returns the list
-    of G verdict dicts (module doc). A table's verdict does not depend on
-    the other tables of the batch.
+    (default :func:`reference_newton`); launches_done: optional callable,
+    called once the launch-heavy part is over (Newton and the minimal
+    periods; what follows is host work and at most one more orbit-provider
+    call), e.g. to let a pipelined scan start the next LWD on the device.
+    Returns the list of G verdict dicts (module doc). A table's verdict does
+    not depend on the other tables of the batch.
     """
     s = settings
     G = len(tables)
@@ -445,6 +455,8 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     tn = time.perf_counter()
     newton_res = _newton_batch(tables, preps, plans, s, orbits, refine)
     t_orb += time.perf_counter() - tn
+    if launches_done is not None:
+        launches_done()
     tb = time.perf_counter()
     built = _build_orbits(tables, plans, newton_res)
     diam = _diametrical_fractions(tables, [(P["k"], P["p"]) for P in preps])

@@ -83,28 +83,48 @@ def lwd_stage(pairs, detect: DetectSettings, seed: int, backend: str, device=Non
     return pairs, tables, walkers, dict(timing, lwd=time.perf_counter() - t0)
 
 
-def analysis_stage(staged, detect: DetectSettings, backend: str, device=None, precision: str = "double"):
+def analysis_stage(staged, detect: DetectSettings, backend: str, device=None, precision: str = "double",
+                   launches_done=None):
     """Second half of :func:`run_batch`: island analysis of a batch's LWD
     walkers (``staged`` = lwd_stage's result). Returns (verdicts, timing).
     With precision "single" the analysis (orbits, Newton, the stability
     trace that certifies an island) runs in double on the host (the numpy
-    reference): float32 cannot serve Newton."""
+    reference): float32 cannot serve Newton. launches_done: called (once)
+    when the analysis' many small device launches are over, or it failed
+    (:func:`pybill.scans.islands.analyse_batch`)."""
     pairs, tables, walkers, timing = staged
     t1 = time.perf_counter()
     orbits = refine = None
-    if backend == "opencl" and precision == "double":  # the analysis orbits: eps = 0 launches on the same device
-        from ..orbits.engine_orbits import engine_orbits
-        from .lwd_source import engine_for
-        from ..orbits.engine_newton import engine_newton
-        eng = engine_for(device)
-        orbits, refine = engine_orbits(eng), engine_newton(eng)
-    out = analyse_batch(tables, [(w["k"], w["p"]) for w in walkers], detect,
-                        [w["info"] for w in walkers], orbits, refine)
+    if launches_done is not None:
+        launches_done = _once(launches_done)
+    try:
+        if backend == "opencl" and precision == "double":  # the analysis orbits: eps = 0 launches on the same device
+            from ..orbits.engine_orbits import engine_orbits
+            from .lwd_source import engine_for
+            from ..orbits.engine_newton import engine_newton
+            eng = engine_for(device)
+            orbits, refine = engine_orbits(eng), engine_newton(eng)
+        out = analyse_batch(tables, [(w["k"], w["p"]) for w in walkers], detect,
+                            [w["info"] for w in walkers], orbits, refine, launches_done=launches_done)
+    finally:
+        if launches_done is not None:
+            launches_done()
     t2 = time.perf_counter()
     timing = dict(timing, refine=t2 - t1, tables=len(tables))
     for v in out:
         v["evidence"]["batch"] = dict(first=list(pairs[0]), size=len(pairs), lwd_seconds=timing["lwd"])
     return out, timing
+
+
+def _once(fn):
+    """fn, called at most once however often the result is called."""
+    called = []
+
+    def once():
+        if not called:
+            called.append(True)
+            fn()
+    return once
 
 
 def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=None, precision: str = "double"):
@@ -116,9 +136,14 @@ def run_batch(pairs, detect: DetectSettings, seed: int, backend: str, device=Non
 def _pipelined(subs, detect, seed, backend, commit, precision="double", sig=None):
     """One device, OpenCL: the LWD of batch i + 1 (main thread; the kernels
     run without the GIL) overlaps the analysis of batch i (one helper thread,
-    its own Engine). Same results as run_batch in sequence. A signal waiting
-    in ``sig`` (a Deferred) stops the loop once the batch in analysis is
-    stored."""
+    its own Engine) -- all of it but its launch-heavy part (Newton: a few
+    hundred short launches per batch), which runs before the next LWD
+    starts: beside the LWD's long launches on the same device each short
+    one waits its turn (measured on PoCL: the analysis of 64 tables took
+    0.75 s alone and 52 s beside an LWD). Same results as run_batch in
+    sequence. A signal waiting in ``sig`` (a Deferred) stops the loop once
+    the batch in analysis is stored."""
+    import threading
     with ThreadPoolExecutor(1) as pool:
         fut = None
         for bt, dev in subs:
@@ -127,7 +152,9 @@ def _pipelined(subs, detect, seed, backend, commit, precision="double", sig=None
                 commit(fut.result())
                 if sig is not None and sig.signum is not None:
                     return
-            fut = pool.submit(analysis_stage, staged, detect, backend, dev, precision)
+            launched = threading.Event()
+            fut = pool.submit(analysis_stage, staged, detect, backend, dev, precision, launched.set)
+            launched.wait()
         if fut is not None:
             commit(fut.result())
 
