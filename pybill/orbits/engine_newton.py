@@ -19,7 +19,8 @@ Launches. One eps = 0 Population per distinct period, made once per call
 with every start of that period (all tables together) and reused by every
 iteration: an iteration writes the current points and tangent vectors into
 its buffers and runs one ``advance(n)`` per period (the points that have
-stopped ride along unread). The section matrices of all points, every
+stopped ride along unread), every period's uploads, launch and read-backs
+enqueued before one wait. The section matrices of all points, every
 period and table, come from one vectorised call
 (:class:`pybill.dynamics.stack.TableStack`, the reference's numbers bit for
 bit). A walker's numbers depend only on its own start and period, so they
@@ -109,12 +110,13 @@ class _PeriodPopulation:
         st = self.pop.to_host()
         for name, a in (("k", st.k), ("p", st.p), ("v0", st.v[:, 0]), ("v1", st.v[:, 1])):
             self.host[name][: a.size] = a
-        self._out = {name: np.empty(npad) for name in ("k", "p", "v0", "v1")}
+        self._out = {name: np.empty(npad) for name in ("k", "p", "v0", "v1", "logA")}
 
-    def run(self, slots, k, p, v, n: int):
+    def submit(self, slots, k, p, v, n: int):
         """Points ``slots`` (s,) start at (k, p) (s,) with tangent vectors v
-        (2 s, 2); every walker advances n collisions. Returns (A (s, 2),
-        K_n (s,), P_n (s,), V (s, 2 columns, 2)) of those points."""
+        (2 s, 2); every walker advances n collisions. Enqueued only (the
+        uploads, the launch, the read-backs): :meth:`collect` after the
+        queue has finished gives the results."""
         import pyopencl as cl
         h, q = self.host, self.queue
         w = np.stack([2 * slots, 2 * slots + 1], axis=1).ravel()
@@ -123,13 +125,25 @@ class _PeriodPopulation:
         buf = self.pop.buffers
         for name in ("k", "p", "v0", "v1"):
             cl.enqueue_copy(q, buf[name], h[name], is_blocking=False)
-        A = self.pop.advance(int(n)).reshape(self.m, 2)[slots]
+        self.pop.advance(int(n), read=False)
         o = self._out
-        for name in ("k", "p", "v0", "v1"):
+        for name in ("k", "p", "v0", "v1", "logA"):
             cl.enqueue_copy(q, o[name], buf[name], is_blocking=False)
-        q.finish()
+        self._slots, self._w = slots, w
+
+    def collect(self):
+        """(A (s, 2), K_n (s,), P_n (s,), V (s, 2 columns, 2)) of the points
+        of the last :meth:`submit` (once the queue has finished)."""
+        o, slots, w = self._out, self._slots, self._w
+        A = o["logA"][: 2 * self.m].reshape(self.m, 2)[slots]
         V = np.stack([o["v0"][w], o["v1"][w]], axis=1).reshape(slots.size, 2, 2)  # (point, column j, component)
         return A, o["k"][2 * slots], o["p"][2 * slots], V
+
+    def run(self, slots, k, p, v, n: int):
+        """:meth:`submit`, wait, :meth:`collect`."""
+        self.submit(slots, k, p, v, n)
+        self.queue.finish()
+        return self.collect()
 
 
 def engine_newton(engine):
@@ -155,12 +169,15 @@ def engine_newton(engine):
             v = v.reshape(idx.size, 2, 2)
             A = np.empty((idx.size, 2)); Kn = np.empty(idx.size); Pn = np.empty(idx.size)
             V = np.empty((idx.size, 2, 2))
-            for q in np.unique(nq):
-                s = np.flatnonzero(nq == q)
+            periods = [(q, np.flatnonzero(nq == q)) for q in np.unique(nq)]
+            for q, s in periods:  # every period's launch enqueued, then one wait
                 if q not in pops:  # (first call: every start of period q is active)
                     allq = np.flatnonzero(n == q)
                     pops[q] = _PeriodPopulation(engine, tables, tix[allq], np.mod(k[allq], per[allq]), p[allq])
-                A[s], Kn[s], Pn[s], V[s] = pops[q].run(rank[idx[s]], kk[s], pp[s], v[s].reshape(-1, 2), int(q))
+                pops[q].submit(rank[idx[s]], kk[s], pp[s], v[s].reshape(-1, 2), int(q))
+            engine.queue.finish()
+            for q, s in periods:
+                A[s], Kn[s], Pn[s], V[s] = pops[q].collect()
             F[:, 0] = wrap(Kn - kk, per[idx])
             F[:, 1] = Pn - pp
             return F, _jacobian(tables, tix[idx], nq, nrm, A, Kn, Pn, V) - np.eye(2)
