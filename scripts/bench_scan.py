@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Benchmark of the paper-size parameter scan:
 b = 0.05..0.95 step 0.05, c = 1.5..49.5 step 0.5 (19 x 97 = 1843 tables),
-1000 walkers, 2000 collisions each. Target: < 5 minutes end to end on the
+1000 walkers, 2000 collisions each. Target: < 60 s end to end on the
 2-core CI machine.
 
     python scripts/bench_scan.py                       # the whole scan, backend auto
@@ -10,7 +10,7 @@ b = 0.05..0.95 step 0.05, c = 1.5..49.5 step 0.5 (19 x 97 = 1843 tables),
 
 Prints the time breakdown (LWD kernels, cloning, orbit refinement and
 regularity analysis, store I/O), seconds per table, the extrapolation to
-1843 tables and the ratio to the 5-minute target. Results go to a temporary
+1843 tables and the ratio to the 60-second target. Results go to a temporary
 store (deleted) unless --out is given.
 """
 from __future__ import annotations
@@ -30,7 +30,7 @@ from pybill.scans.lwd_source import resolve_backend  # noqa: E402
 from pybill.scans.runner import scan  # noqa: E402
 
 PAPER_B, PAPER_C = "0.05:0.95:0.05", "1.5:49.5:0.5"
-TARGET_S = 300.0
+TARGET_S = 60.0
 
 
 def run(backend, pairs, args):
@@ -92,7 +92,7 @@ def main(argv=None):
         print(f"{be}: CPU time {T['cpu']:.1f} s = {T['cpu'] / T['wall']:.2f} x wall "
               f"(2 cores: 2.0 = both cores busy; less = waiting for the shared machine)")
         print(f"{be}: islands found in {T['islands']}/{n}; extrapolated paper scan {ext:.0f} s "
-              f"= {ext / TARGET_S:.2f} x the 5-minute target")
+              f"= {ext / TARGET_S:.2f} x the {TARGET_S:.0f}-second target")
     if len(res) == 2:
         a, b = res["numpy"], res["opencl"]
         print("ratio numpy/opencl: " + ", ".join(f"{k} {a[k] / max(b[k], 1e-9):.1f}x" for k in keys))

@@ -200,9 +200,10 @@ class TableStack:
         S1 = self.section_matrix(tix, step.k, step.p, kn)
         return np.linalg.solve(S1, -D @ S0)
 
-    def orbits(self, tix, k, p, n: int):
-        """(K, P), each (n + 1, N): noiseless orbits (row 0 the start as
-        given), as :func:`pybill.dynamics.orbit.iterate` per table."""
+    def orbits(self, tix, k, p, n_collisions: int):
+        """(K, P), each (n_collisions + 1, N): noiseless orbits (row 0 the
+        start as given), as :func:`pybill.dynamics.orbit.iterate` per table."""
+        n = int(n_collisions)
         k, p = _as_arrays(k, p)
         tix = np.broadcast_to(np.asarray(tix, np.int64), k.shape)
         K = np.empty((n + 1, k.size)); Pp = np.empty((n + 1, k.size))
