@@ -40,41 +40,40 @@ from .periodic import wrap
 __all__ = ["engine_newton", "engine_jacobian", "section_matrices"]
 
 
-def section_matrices(tables, tix, k, p):
+def section_matrices(tables, tix, k, p, groups=None):
     """S (M, 2, 2) at points (k, p) (M,) on tables[tix]: the reference
-    section matrices, one vectorised call per stack of tables."""
+    section matrices, one vectorised call per stack of tables. groups:
+    ``pybill.dynamics.stack.stacks(tables)``, if already made."""
     tix = np.asarray(tix, np.int64)
     S = np.empty((k.size, 2, 2))
     if k.size == 0:
         return S
-    used = np.unique(tix)
-    groups, rest = stacks([tables[t] for t in used])
-    loc = np.searchsorted(used, tix)
+    groups, rest = stacks(tables) if groups is None else groups
     for ix, st in groups:
-        sel = np.flatnonzero(np.isin(loc, ix))
-        S[sel] = st.section_matrix(np.searchsorted(ix, loc[sel]), k[sel], p[sel])
+        sel = np.flatnonzero(np.isin(tix, ix))
+        S[sel] = st.section_matrix(np.searchsorted(ix, tix[sel]), k[sel], p[sel])
     for i in rest:
-        sel = loc == i
-        S[sel] = section_matrix(tables[used[i]], k[sel], p[sel])
+        sel = tix == i
+        S[sel] = section_matrix(tables[i], k[sel], p[sel])
     return S
 
 
 _section = section_matrices
 
 
-def _tangent_starts(tables, tix, k, p):
+def _tangent_starts(tables, tix, k, p, groups=None):
     """(v (2M, 2), nrm (M, 2)): the normalised columns of S(x_0)."""
-    S0 = section_matrices(tables, tix, k, p)
+    S0 = section_matrices(tables, tix, k, p, groups)
     cols = np.concatenate([S0[:, :, 0][:, None, :], S0[:, :, 1][:, None, :]], axis=1)  # (M, 2 cols, 2)
     nrm = np.hypot(cols[..., 0], cols[..., 1])  # (M, 2)
     return (cols / nrm[..., None]).reshape(2 * k.size, 2), nrm
 
 
-def _jacobian(tables, tix, n, nrm, A, Kn, Pn, V):
+def _jacobian(tables, tix, n, nrm, A, Kn, Pn, V, groups=None):
     """J (M, 2, 2) from the engine's log-stretches A (M, 2), end points and
     unit tangent images V (M, 2 columns, 2)."""
     MS = np.transpose(V * (nrm * np.exp(A))[..., None], (0, 2, 1))  # (M, 2, 2): columns M S e_j
-    Sn = section_matrices(tables, tix, Kn, Pn)
+    Sn = section_matrices(tables, tix, Kn, Pn, groups)
     return np.linalg.solve(Sn, MS) * np.where(np.asarray(n) % 2 == 0, 1.0, -1.0)[:, None, None]
 
 
@@ -156,6 +155,7 @@ def engine_newton(engine):
         tix = np.asarray(tix, np.int64)
         n = np.asarray(n, np.int64)
         per = np.array([t.perimeter for t in tables])[tix]
+        groups = stacks(tables)  # (once per call: every iteration's section matrices)
         pops, rank = {}, np.zeros(n.size, np.int64)
         for q in np.unique(n):
             s = np.flatnonzero(n == q)
@@ -165,7 +165,7 @@ def engine_newton(engine):
             F = np.empty((idx.size, 2))
             nq = n[idx]
             kk = np.mod(kk, per[idx])
-            v, nrm = _tangent_starts(tables, tix[idx], kk, pp)
+            v, nrm = _tangent_starts(tables, tix[idx], kk, pp, groups)
             v = v.reshape(idx.size, 2, 2)
             A = np.empty((idx.size, 2)); Kn = np.empty(idx.size); Pn = np.empty(idx.size)
             V = np.empty((idx.size, 2, 2))
@@ -180,7 +180,7 @@ def engine_newton(engine):
                 A[s], Kn[s], Pn[s], V[s] = pops[q].collect()
             F[:, 0] = wrap(Kn - kk, per[idx])
             F[:, 1] = Pn - pp
-            return F, _jacobian(tables, tix[idx], nq, nrm, A, Kn, Pn, V) - np.eye(2)
+            return F, _jacobian(tables, tix[idx], nq, nrm, A, Kn, Pn, V, groups) - np.eye(2)
 
         r = newton_iterate(residual, k, p, per, tol, max_iter)
         return r.k, r.p, r.converged
