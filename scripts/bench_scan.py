@@ -1,8 +1,9 @@
 #!/usr/bin/env python
 """Benchmark of the paper-size parameter scan:
 b = 0.05..0.95 step 0.05, c = 1.5..49.5 step 0.5 (19 x 97 = 1843 tables),
-1000 walkers, 2000 collisions each. Target: < 5 minutes end to end on the
-2-core CI machine.
+at the scan's default size (4000 walkers x 500 collisions each, the same
+walker-collisions as the paper's 1000 x 2000: --walkers 1000 --collisions
+2000). Target: < 60 s end to end on the 2-core CI machine.
 
     python scripts/bench_scan.py                       # the whole scan, backend auto
     python scripts/bench_scan.py --sample 12           # 12 tables spread over the grid, extrapolated
@@ -10,7 +11,7 @@ b = 0.05..0.95 step 0.05, c = 1.5..49.5 step 0.5 (19 x 97 = 1843 tables),
 
 Prints the time breakdown (LWD kernels, cloning, orbit refinement and
 regularity analysis, store I/O), seconds per table, the extrapolation to
-1843 tables and the ratio to the 5-minute target. Results go to a temporary
+1843 tables and the ratio to the 60-second target. Results go to a temporary
 store (deleted) unless --out is given.
 """
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pybill.scans.lwd_source import resolve_backend  # noqa: E402
 from pybill.scans.runner import scan  # noqa: E402
 
 PAPER_B, PAPER_C = "0.05:0.95:0.05", "1.5:49.5:0.5"
-TARGET_S = 300.0
+TARGET_S = 60.0
 
 
 def run(backend, pairs, args):
@@ -53,8 +54,9 @@ def main(argv=None):
     ap.add_argument("--backend", default="auto", choices=("auto", "numpy", "opencl"))
     ap.add_argument("--compare", action="store_true", help="run the numpy bridge and OpenCL side by side")
     ap.add_argument("--sample", type=int, default=0, help="only this many tables, spread over the grid")
-    ap.add_argument("--walkers", type=int, default=1000)
-    ap.add_argument("--collisions", type=int, default=2000)
+    ap.add_argument("--walkers", type=int, default=DetectSettings().walkers,
+                    help="default: the scan's (pybill scan), 4000; the paper's size is --walkers 1000 --collisions 2000")
+    ap.add_argument("--collisions", type=int, default=DetectSettings().collisions, help="default: the scan's, 500")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--clone-every", type=int, default=10, help="cloning interval tau (collisions)")
     ap.add_argument("--workers", type=int, default=1, help="local processes (numpy backend)")
@@ -92,7 +94,7 @@ def main(argv=None):
         print(f"{be}: CPU time {T['cpu']:.1f} s = {T['cpu'] / T['wall']:.2f} x wall "
               f"(2 cores: 2.0 = both cores busy; less = waiting for the shared machine)")
         print(f"{be}: islands found in {T['islands']}/{n}; extrapolated paper scan {ext:.0f} s "
-              f"= {ext / TARGET_S:.2f} x the 5-minute target")
+              f"= {ext / TARGET_S:.2f} x the {TARGET_S:.0f}-second target")
     if len(res) == 2:
         a, b = res["numpy"], res["opencl"]
         print("ratio numpy/opencl: " + ", ".join(f"{k} {a[k] / max(b[k], 1e-9):.1f}x" for k in keys))
