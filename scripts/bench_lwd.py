@@ -140,7 +140,11 @@ def bench(eng, table, walkers, long, short, tau, reps, device, tmp):
           f"LWD/bare = {median(ratios):5.2f} (median of {reps} side-by-side pairs: "
           f"{', '.join(f'{r:.2f}' for r in ratios)})   CLI wall {median(fin):6.2f} s, peak {median(mem):6.0f} MB, "
           f"file {size:5.1f} MB", flush=True)
-    print(f"{'':>14} outside the advance {ns:6.1f} ns/walker/block (bare advance {dev_ns:6.1f}); host CPU "
+    own = 1e9 * tau / rl - dev_ns  # the LWD's own work, from the two marginal rates
+    print(f"{'':>14} the LWD's own work (its marginal time per block minus the bare advance's) {own:6.1f} "
+          f"ns/walker/block", flush=True)
+    print(f"{'':>14} outside the advance {ns:6.1f} ns/walker/block (bare advance {dev_ns:6.1f}; with the "
+          "resampling on the device this includes waiting for the asynchronous advance); host CPU "
           f"{cpu_ns:5.2f} ns/walker/block: a device 100x faster would wait {100 * wait:4.1f}% of the time on the "
           f"host", flush=True)
     print(f"{'':>14} one checkpoint (read back, atomic write, fsync) {ck:5.2f} s = {100 * ck / 60:4.1f}% of the "
