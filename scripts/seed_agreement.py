@@ -62,6 +62,9 @@ def main(argv=None):
                     help="WALKERSxCOLLISIONS, repeatable (default: the scan's defaults)")
     ap.add_argument("--dir", help="folder of the stores (default: a temporary folder)")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
+    ap.add_argument("--detect", action="append", default=[], metavar="NAME=VALUE",
+                    help="another detection setting for every run (a DetectSettings field, e.g. cells=96); "
+                         "repeatable")
     ap.add_argument("--areas", action="store_true",
                     help="measure the island of every table that differs (orbits.island_area) against the "
                          "calibrated detection limit")
@@ -71,16 +74,24 @@ def main(argv=None):
     except UserError as e:
         ap.error(str(e))
     seeds = [int(s) for s in a.seeds.split(",")]
+    fields = DetectSettings.__dataclass_fields__
+    extra = {}
+    for item in a.detect:
+        name, _, value = item.partition("=")
+        if name not in fields or not value:
+            ap.error(f"--detect takes NAME=VALUE with NAME a DetectSettings field, got {item!r}")
+        extra[name] = type(getattr(DetectSettings(), name))(value)
+    tag = "".join(f"_{k}{v}" for k, v in sorted(extra.items()))
     d0 = DetectSettings()
     settings = a.setting or [(d0.walkers, d0.collisions)]
     folder = a.dir or tempfile.mkdtemp(prefix="pybill-seeds-")
     os.makedirs(folder, exist_ok=True)
     out = []
     for w, n in settings:
-        detect = DetectSettings(walkers=w, collisions=n)
+        detect = DetectSettings(walkers=w, collisions=n, **extra)
         verdicts, secs, orbits = [], [], []
         for s in seeds:
-            store = os.path.join(folder, f"w{w}_n{n}_seed{s}.sqlite")
+            store = os.path.join(folder, f"w{w}_n{n}{tag}_seed{s}.sqlite")
             t0 = time.perf_counter()
             rows, _ = scan(pairs, store, seed=s, detect=detect, progress=False,
                            mode="resume" if os.path.exists(store) else "new")
@@ -97,7 +108,8 @@ def main(argv=None):
                 row["area"] = max(island_area_mc(squash(b, c), o["points"])["fraction"] for o in found)
                 row["below_limit"] = None if lim["a99"] is None else bool(row["area"] < lim["a99"])
             rows_out.append(row)
-        out.append({"walkers": w, "collisions": n, "tables": len(pairs), "seeds": seeds, "agreement": frac,
+        out.append({"walkers": w, "collisions": n, "detect": extra, "tables": len(pairs), "seeds": seeds,
+                    "agreement": frac,
                     "islands": counts, "seconds": [round(x, 1) for x in secs], "a99": lim["a99"],
                     "made_by": {"pybill": pybill.__version__, "command": " ".join(
                         ["python", "scripts/seed_agreement.py", *(sys.argv[1:] if argv is None else argv)])},
