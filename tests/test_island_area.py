@@ -83,3 +83,5 @@ def test_limit_of_the_defaults_and_of_other_settings():
     assert detection_limit(other) == {"a99": None, "a0": None, "calibrated": False}
     assert "not calibrated" in limit_sentence(other)
     assert "99% probability" in limit_sentence(DetectSettings())
+    assert not detection_limit(DetectSettings(cells=96))["calibrated"]  # (a setting that changes verdicts)
+    assert detection_limit(DetectSettings(digit_N=100))["calibrated"]  # (one that changes only evidence)

@@ -16,7 +16,7 @@ large entries can lose (docs/scans.md, "The detection limit").
 """
 from __future__ import annotations
 
-__all__ = ["CALIBRATED", "detection_limit", "limit_sentence", "settings_key"]
+__all__ = ["CALIBRATED", "EVIDENCE_ONLY", "detection_limit", "limit_sentence", "settings_key"]
 
 #: (walkers, collisions, alpha, eps, clone_every) -> fitted A0 and A99 (phase-space fractions)
 CALIBRATED = {
@@ -27,6 +27,10 @@ CALIBRATED = {
 }
 
 
+#: settings that change only the evidence (the digits, the area estimate), never the verdict
+EVIDENCE_ONLY = ("digit_walkers", "digit_N", "area_orbits", "area_rmax", "area_N")
+
+
 def settings_key(settings) -> tuple:
     """The calibration key of a DetectSettings."""
     return (int(settings.walkers), int(settings.collisions), float(settings.alpha), float(settings.eps),
@@ -35,9 +39,17 @@ def settings_key(settings) -> tuple:
 
 def detection_limit(settings) -> dict:
     """{"a99": fraction or None, "a0": ..., "calibrated": bool} for a
-    DetectSettings (only the LWD's walkers, collisions, alpha, eps and
-    clone_every matter)."""
-    c = CALIBRATED.get(settings_key(settings))
+    DetectSettings: calibrated when its walkers, collisions, alpha, eps and
+    clone_every are a calibrated combination and every other setting that
+    can change a verdict (clustering, candidates, Newton) is the default."""
+    from dataclasses import asdict, replace
+
+    from .islands import DetectSettings
+    d = asdict(settings)
+    base = asdict(replace(DetectSettings(), walkers=settings.walkers, collisions=settings.collisions,
+                          alpha=settings.alpha, eps=settings.eps, clone_every=settings.clone_every))
+    same = all(d[k] == base[k] for k in d if k not in EVIDENCE_ONLY)
+    c = CALIBRATED.get(settings_key(settings)) if same else None
     if c is None:
         return {"a99": None, "a0": None, "calibrated": False}
     return {"a99": c["a99"], "a0": c["a0"], "calibrated": True}
