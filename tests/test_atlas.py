@@ -154,3 +154,11 @@ def test_islands_from_another_store_raise_lo_but_its_no_island_verdicts_do_not(t
     (x,) = br
     assert x["lo_by"] == "continuation" and x["lo"] == 9.0 and x["hi"] - x["lo"] <= 0.1
     assert x["continued"]["source"] == "o.sqlite" and x["continued"]["end_reason"] == "certified in another store"
+
+
+def test_a_missing_islands_from_store_is_refused_before_any_scan(tmp_path, capsys):
+    out = tmp_path / "a.sqlite"
+    assert main(["scan", "--b", "0.6", "--c", "6", "--adaptive", "--islands-from", str(tmp_path / "none.sqlite"),
+                 "--out", str(out), "--quiet"]) == 2
+    assert "none.sqlite: no such results store" in capsys.readouterr().err
+    assert not out.exists()

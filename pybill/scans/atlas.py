@@ -217,9 +217,11 @@ def atlas(b, c, out, *, seed: int = 1, detect=None, abs_tol: float = 0.05, rel_t
         certify_fn(out, rows, progress=progress)
         return rows
 
-    rows = run(grid(b, c), first=True)
+    pairs = grid(b, c)
+    # (the other stores are read, and refused when they are not stores, before any scan)
+    others = _certified_elsewhere(islands_from, {float(bb) for bb, _ in pairs})
+    rows = run(pairs, first=True)
     cont, tried = {}, {}
-    others = _certified_elsewhere(islands_from, {float(r["b"]) for r in rows})
 
     def current():
         """The brackets with every certified island at lo followed upward (once per (b, lo))."""
