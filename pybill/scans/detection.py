@@ -11,8 +11,8 @@ fitted by maximum likelihood; A99 = A0 ln 100.
 
 The limit is a statement about the calibration tables. Detection depends on
 more than the area: above c0(b) the walkers compete with the parabolic
-diametrical family, and islands of high period whose monodromy matrix has
-large entries can lose (docs/scans.md, "The detection limit").
+diametrical family, and a high-period island can lose to it
+(docs/scans.md, "The detection limit").
 """
 from __future__ import annotations
 
