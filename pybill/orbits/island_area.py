@@ -20,9 +20,10 @@ says: smaller than the last box can resolve). Then
     phase-space fraction = that / (2 P)        (dk dp over [0, P) x [-1, 1]).
 
 The standard error of the fraction is n * box * sqrt(f (1 - f) / M) / (2P).
-Sticky chaotic starts that stay near the island for all returns count as
-regular: with ``returns`` = 400 that bias is small against the sampling
-error (docs/scans.md, "The detection limit").
+Sticky chaotic starts that stay near the island for all returns and keep
+a small exponent count as regular (a bias upward, not measured); the
+islands of one chain measured around different points agree within the
+sampling error (tests/test_island_area.py).
 """
 from __future__ import annotations
 
