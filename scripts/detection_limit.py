@@ -135,10 +135,14 @@ def plot(result, path):
     A = np.array([t["fraction"] for t in tabs])
     pos = A > 0
     xs = np.geomspace(max(A[pos].min() / 3, 1e-7), A.max() * 2, 200)
+    marks = "osD^v<>"
+    n_set = len(result["settings"])
     for i, s in enumerate(result["settings"]):
         rate = np.array([t["found"][s["name"]] for t in tabs]) / s["seeds"]
         col = f"C{i}"
-        ax.semilogx(np.where(pos, A, xs[0]), rate, "o", color=col, label=f"{s['name']} (A99 = {s['a99']:.2g})")
+        shift = 1.06 ** (i - (n_set - 1) / 2)  # (side by side: the settings' points would hide each other)
+        ax.semilogx(np.where(pos, A, xs[0]) * shift, rate, marks[i % len(marks)], color=col, mfc="none", ms=6,
+                    label=f"{s['name']} (A99 = {s['a99']:.2g})")
         ax.semilogx(xs, 1 - np.exp(-xs / s["a0"]), "-", color=col)
         ax.axvline(s["a99"], color=col, ls=":")
     ax.set_xlabel("island area (fraction of phase space)")
@@ -161,7 +165,14 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(ROOT, "figures", "detection_limit.json"))
     ap.add_argument("--plot", help="PNG of the detection rate against the area")
     ap.add_argument("--resume", action="store_true", help="reuse the areas (and settings done) in --out")
+    ap.add_argument("--replot", action="store_true", help="only draw --plot from the existing --out file")
     a = ap.parse_args(argv)
+    if a.replot:
+        if not a.plot or not os.path.exists(a.out):
+            ap.error("--replot needs --plot and an existing --out file")
+        with open(a.out) as f:
+            plot(json.load(f), a.plot)
+        return 0
     from pybill.scans.islands import DetectSettings
     d0 = DetectSettings()
     settings = a.setting or [(d0.walkers, d0.collisions)]
