@@ -101,8 +101,13 @@ def phase_to_flow(table: Table, k, p):
 
 def local_coordinate(table: Table, j, y):
     """Arc coordinate s on piece j of the point M_j + y (on piece j's circle)."""
-    kap = table.kappa[j]
-    u = table.u[j]
+    return coordinate_on(table.kappa[j], table.u[j], y)
+
+
+def coordinate_on(kap, u, y):
+    """:func:`local_coordinate` from the piece's curvature and unit chord
+    direction (scalars and (2,), or per point (N,) and (N, 2):
+    ``pybill.dynamics.stack``)."""
     n = rot90(u)
     yu = np.sum(y * u, axis=-1)
     yn = np.sum(y * n, axis=-1)
@@ -115,9 +120,14 @@ def local_coordinate(table: Table, j, y):
 def _flight(table: Table, j, x, d):
     """Time of the ray x + t d crossing piece j's circle from the billiard's
     side (module doc; inf if none)."""
-    kap = table.kappa[j]
-    n = rot90(table.u[j])
-    y0 = x - table.mid[j]
+    return flight_to(table.kappa[j], table.u[j], table.mid[j], x, d)
+
+
+def flight_to(kap, u, mid, x, d):
+    """:func:`_flight` from the piece's curvature, unit chord direction and
+    chord midpoint (one piece, or one per point: ``pybill.dynamics.stack``)."""
+    n = rot90(u)
+    y0 = x - mid
     B = kap * np.sum(y0 * d, -1) - np.sum(d * n, -1)
     C = kap * np.sum(y0 * y0, -1) - 2.0 * np.sum(y0 * n, -1)
     disc = B * B - kap * C
@@ -146,8 +156,26 @@ def billiard_map(table: Table, k, p) -> Step:
         y = x - table.mid[j] + np.where(np.isfinite(t), t, 0.0)[:, None] * d
         s_all[:, j] = local_coordinate(table, j, y)
         t_all[:, j] = np.where(i0 == j, np.inf, t)
+    rows = np.arange(N)
+    half = 0.5 * table.length[None, :]
+    j = next_piece(t_all, s_all, half, i0, table.kappa[i0], sp, p, s0)
+    s_new = np.clip(s_all[rows, j], -half[0, j], half[0, j])
+    tau = t_all[rows, j]
+    _, T_new = table.piece_point(j, s_new)
+    p_new = np.clip(np.sum(d * T_new, -1), -1.0, 1.0)
+    same = j == i0
+    p_new = np.where(same, p, p_new)  # exact on the same arc
+    return Step(table.k_of(j, s_new), p_new, j, tau, s_new)
+
+
+def next_piece(t_all, s_all, half, i0, kap0, sp, p, s0):
+    """The piece hit next, (N,), from the flight times ``t_all`` and arc
+    coordinates ``s_all`` (N, m) to every other piece's circle, whose entries
+    of the piece left (``i0``, its curvature ``kap0``) it fills in place with
+    the exact advance along that arc; ``half`` (1 or N, m): the pieces' half
+    lengths; sp, p, s0 (N,): sin phi, cos phi and the start's coordinate."""
+    N, m = t_all.shape
     # same piece: exact advance 2 phi / kappa along the arc
-    kap0 = table.kappa[i0]
     arc = kap0 > 0
     ik = 1.0 / np.where(arc, kap0, 1.0)
     # signed angular advance in (-pi, pi]: 2 phi forwards, -2 (pi - phi) backwards
@@ -161,7 +189,6 @@ def billiard_map(table: Table, k, p) -> Step:
     t_all[rows, i0] = t_same
     s_all[rows, i0] = np.where(arc, s_same, 0.0)
 
-    half = 0.5 * table.length[None, :]
     viol = np.maximum(np.abs(s_all) - half, 0.0)
     other = np.arange(m)[None, :] != i0[:, None]
     valid = (viol <= S_TOL * half) & np.isfinite(t_all) & ((t_all > T_MIN) | ~other)
@@ -171,13 +198,7 @@ def billiard_map(table: Table, k, p) -> Step:
     if np.any(none):  # rounding at a corner: nearest piece, clamp onto it
         v2 = np.where(np.isfinite(t_all) & (t_all > 0), viol, np.inf)
         j = np.where(none, np.argmin(v2, axis=1), j)
-    s_new = np.clip(s_all[rows, j], -half[0, j], half[0, j])
-    tau = t_all[rows, j]
-    _, T_new = table.piece_point(j, s_new)
-    p_new = np.clip(np.sum(d * T_new, -1), -1.0, 1.0)
-    same = j == i0
-    p_new = np.where(same, p, p_new)  # exact on the same arc
-    return Step(table.k_of(j, s_new), p_new, j, tau, s_new)
+    return j
 
 
 def tangent_matrix(tau, kappa_new, p_new):
@@ -220,9 +241,13 @@ def section_matrix(table: Table, k, p, kappa=None):
     at the outgoing phase point: dr = -sin(phi) dk, dv = kappa dk + dphi,
     with dphi = -dp / sin(phi)."""
     k, p = _as_arrays(k, p)
+    return section_of(p, table.curvature(k) if kappa is None else np.broadcast_to(kappa, k.shape))
+
+
+def section_of(p, kap):
+    """:func:`section_matrix` from p (N,) and the curvature (N,) at the points."""
     sp = sin_phi(p)
-    kap = table.curvature(k) if kappa is None else np.broadcast_to(kappa, k.shape)
-    S = np.zeros(k.shape + (2, 2))
+    S = np.zeros(p.shape + (2, 2))
     S[..., 0, 0] = -sp
     S[..., 1, 0] = kap
     S[..., 1, 1] = -1.0 / sp

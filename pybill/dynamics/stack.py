@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.table import _sinc, _versc, rot90
-from .billiard_map import S_TOL, T_MIN, Step, _as_arrays, sin_phi
+from .billiard_map import Step, _as_arrays, coordinate_on, flight_to, next_piece, section_of, sin_phi
 
 __all__ = ["TableStack", "stacks", "stackable"]
 
@@ -103,32 +103,6 @@ class TableStack:
         return np.mod(np.asarray(a, float) - np.asarray(b, float) + 0.5 * P, P) - 0.5 * P
 
     # ------------------------------------------------------------- the map
-    def _local_coordinate(self, tix, j, y):
-        kap = self.kappa[tix, j]
-        u = self.u[tix, j]
-        n = rot90(u)
-        yu = np.sum(y * u, axis=-1)
-        yn = np.sum(y * n, axis=-1)
-        th = np.arctan2(kap * yu, 1.0 - kap * yn)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            s = np.where(kap != 0, th / np.where(kap != 0, kap, 1.0), yu)
-        return s
-
-    def _flight(self, tix, j, x, d):
-        kap = self.kappa[tix, j]
-        n = rot90(self.u[tix, j])
-        y0 = x - self.mid[tix, j]
-        B = kap * np.sum(y0 * d, -1) - np.sum(d * n, -1)
-        C = kap * np.sum(y0 * y0, -1) - 2.0 * np.sum(y0 * n, -1)
-        disc = B * B - kap * C
-        ok = disc >= 0
-        sq = np.sqrt(np.where(ok, disc, 0.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_pos = -C / (B + sq)
-            t_neg = np.where(kap > 0, (-B + sq) / np.where(kap > 0, kap, 1.0), np.inf)
-        t = np.where(B > 0, t_pos, t_neg)
-        return np.where(ok & np.isfinite(t), t, np.inf)
-
     def billiard_map(self, tix, k, p) -> Step:
         """:func:`pybill.dynamics.billiard_map` of points (k, p) (N,) on
         tables tix (N,); Step.idx is the piece index within the point's table."""
@@ -142,32 +116,14 @@ class TableStack:
         t_all = np.full((N, m), np.inf)
         s_all = np.zeros((N, m))
         for j in range(m):
-            t = self._flight(tix, j, x, d)
-            y = x - self.mid[tix, j] + np.where(np.isfinite(t), t, 0.0)[:, None] * d
-            s_all[:, j] = self._local_coordinate(tix, j, y)
+            kap, u, mid = self.kappa[tix, j], self.u[tix, j], self.mid[tix, j]
+            t = flight_to(kap, u, mid, x, d)
+            y = x - mid + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+            s_all[:, j] = coordinate_on(kap, u, y)
             t_all[:, j] = np.where(i0 == j, np.inf, t)
-        kap0 = self.kappa[tix, i0]
-        arc = kap0 > 0
-        ik = 1.0 / np.where(arc, kap0, 1.0)
-        adv = np.where(p >= 0, 2.0 * np.arctan2(sp, p), -2.0 * np.arctan2(sp, -p))
-        s_same = s0 + adv * ik
-        s_same = np.where(s_same > np.pi * ik, s_same - 2 * np.pi * ik, s_same)
-        s_same = np.where(s_same < -np.pi * ik, s_same + 2 * np.pi * ik, s_same)
-        s_same = np.where(arc, s_same, np.inf)
-        t_same = np.where(arc, 2.0 * sp * ik, np.inf)
         rows = np.arange(N)
-        t_all[rows, i0] = t_same
-        s_all[rows, i0] = np.where(arc, s_same, 0.0)
         half = 0.5 * self.length[tix]
-        viol = np.maximum(np.abs(s_all) - half, 0.0)
-        other = np.arange(m)[None, :] != i0[:, None]
-        valid = (viol <= S_TOL * half) & np.isfinite(t_all) & ((t_all > T_MIN) | ~other)
-        t_valid = np.where(valid, t_all, np.inf)
-        j = np.argmin(t_valid, axis=1)
-        none = ~np.isfinite(t_valid[rows, j])
-        if np.any(none):
-            v2 = np.where(np.isfinite(t_all) & (t_all > 0), viol, np.inf)
-            j = np.where(none, np.argmin(v2, axis=1), j)
+        j = next_piece(t_all, s_all, half, i0, self.kappa[tix, i0], sp, p, s0)
         hj = half[rows, j]
         s_new = np.clip(s_all[rows, j], -hj, hj)
         tau = t_all[rows, j]
@@ -182,13 +138,7 @@ class TableStack:
         """:func:`pybill.dynamics.billiard_map.section_matrix` (N, 2, 2)."""
         k, p = _as_arrays(k, p)
         tix = np.broadcast_to(np.asarray(tix, np.int64), k.shape)
-        sp = sin_phi(p)
-        kap = self.curvature(tix, k) if kappa is None else np.broadcast_to(kappa, k.shape)
-        S = np.zeros(k.shape + (2, 2))
-        S[..., 0, 0] = -sp
-        S[..., 1, 0] = kap
-        S[..., 1, 1] = -1.0 / sp
-        return S
+        return section_of(p, self.curvature(tix, k) if kappa is None else np.broadcast_to(kappa, k.shape))
 
     def birkhoff_jacobian(self, tix, k, p, step: Step):
         """:func:`pybill.dynamics.billiard_map.birkhoff_jacobian` (N, 2, 2)."""
