@@ -31,6 +31,9 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from seed_agreement import setting_arg  # noqa: E402  (the same WALKERSxCOLLISIONS settings)
 
 #: (b, c_start, a point (k, p) of the elliptic orbit of squash(b, c_start), its period, the c values
 #: of the calibration tables): three families followed by continuation from an island of the paper grid
@@ -39,14 +42,6 @@ FAMILIES = [
     (0.3, 9.5, (0.16118076528197567, -5.551115123125783e-16), 4, [9.5, 9.6, 9.75, 9.9, 10.0, 10.1, 10.25, 10.35]),
     (0.2, 10.0, (1.1102230246251565e-16, -0.15799915952547272), 8, [10.0, 10.1, 10.2, 10.25, 10.3]),
 ]
-
-
-def _setting(text):
-    try:
-        w, n = (int(x) for x in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a setting is WALKERSxCOLLISIONS, e.g. 4000x500, got {text!r}") from None
-    return w, n
 
 
 def family_orbits(b, c_start, point, period, cs):
@@ -161,7 +156,7 @@ def main(argv=None):
     from pybill.util.atomic import write_bytes
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=20, help="seeds 1..S per table (default 20)")
-    ap.add_argument("--setting", action="append", type=_setting, help="WALKERSxCOLLISIONS, repeatable")
+    ap.add_argument("--setting", action="append", type=setting_arg, help="WALKERSxCOLLISIONS, repeatable")
     ap.add_argument("--out", default=os.path.join(ROOT, "figures", "detection_limit.json"))
     ap.add_argument("--plot", help="PNG of the detection rate against the area")
     ap.add_argument("--resume", action="store_true", help="reuse the areas (and settings done) in --out")

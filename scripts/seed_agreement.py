@@ -29,7 +29,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 
-def _setting(text):
+def setting_arg(text):
+    """argparse type of a WALKERSxCOLLISIONS setting -> (walkers, collisions)."""
     try:
         w, n = (int(x) for x in text.lower().split("x"))
     except ValueError:
@@ -58,7 +59,7 @@ def main(argv=None):
     ap.add_argument("--b", required=True, help="b values (pybill scan syntax)")
     ap.add_argument("--c", required=True, help="c values (pybill scan syntax)")
     ap.add_argument("--seeds", default="1,2,3", help="comma list of seeds (default 1,2,3)")
-    ap.add_argument("--setting", action="append", type=_setting,
+    ap.add_argument("--setting", action="append", type=setting_arg,
                     help="WALKERSxCOLLISIONS, repeatable (default: the scan's defaults)")
     ap.add_argument("--dir", help="folder of the stores (default: a temporary folder)")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
