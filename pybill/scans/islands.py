@@ -473,6 +473,7 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
     diam = _diametrical_fractions(tables, [(P["k"], P["p"]) for P in preps])
     t_orb += time.perf_counter() - tb
     out, area_jobs = [], []
+    limit, limit_text = detection_limit(s), limit_sentence(s)  # (the batch's settings: one limit for all)
     for g, (table, P) in enumerate(zip(tables, preps)):
         tg = time.perf_counter()
         o, nc, nd = slots[g]
@@ -507,8 +508,8 @@ def analyse_batch(tables, walkers, settings: DetectSettings = DetectSettings(), 
             ev["verdict"] = ("no island found; " + (
                 f"c > c0(b) = {cc0:.4g}: {100 * fam:.0f}% of the walkers sit on the parabolic diametrical family"
                 if ev["c_above_c0"] else f"c <= c0(b) = {cc0:.4g}: no diametrical family")
-                + "; " + limit_sentence(s))
-            ev["detection_limit"] = detection_limit(s)
+                + "; " + limit_text)
+            ev["detection_limit"] = dict(limit)
         res["evidence"] = ev
         ev["analysis_seconds"] = time.perf_counter() - tg + t_orb / G
         out.append(res)
